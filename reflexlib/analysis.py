@@ -6,11 +6,15 @@ with columns ``target, steady, speed, cot`` (one row per generated gait) plus ke
 :data:`reflexlib.sim.TRACE_COLUMNS` (``time``, ``x``, ``stance_r``, ``hip_r``, ``grf_z_r``,
 ``u_HFL_r``, ``power_HFL_r``, ...).
 
-Conventions chosen here (the protocol leaves them open):
+Conventions (the published scripts', published_numbers.md, unless said otherwise):
 
-* ∫CoT uses left endpoints, v_j = v_min + j·Δv, j = 0..n−1 (:func:`integrated_cot`).
-* mean ± std over datasets uses the sample std (``ddof=1``; n = 2–3 datasets in the paper);
-  mean ± std over gait cycles uses ``ddof=0`` (a description of the cycles seen). Both are
+* ∫CoT = Σ CoT(v_j)·Δv with v_j = ``np.linspace(v_min, v_max, n)`` (both ends included) and
+  Δv = (v_max − v_min)/n, n = 200 (:func:`integrated_cot`, protocol.md §4).
+* A relative ∫CoT (Figs 10, 14, 18) is the ratio of the integrals, ∫CoT_A / ∫CoT_1 per dataset.
+  (The paper's Fig 10 *bars* are instead the mean of point-wise curve ratios, CoT_A(v)/CoT_1(v)
+  over the grid: published_numbers.md gives both; we report the ratio of integrals.)
+* mean ± std over datasets uses ``np.std`` (``ddof=0``) as the published scripts do (n = 2–3);
+  mean ± std over gait cycles uses ``ddof=0`` too (a description of the cycles seen). Both are
   keywords.
 * A (key, dataset) whose curve cannot be fitted (fewer than 3 usable gaits) gives NaN; ``n``
   counts the finite values.
@@ -70,17 +74,17 @@ def cot_curve(points: pd.DataFrame, *, max_miss: float | None = None) -> CotCurv
 
 
 def integrated_cot(curve, v_min: float, v_max: float, n: int = 200) -> float:
-    """∫CoT = Σ_{j=0}^{n−1} CoT(v_j)·Δv, Δv = (v_max − v_min)/n, v_j = v_min + j·Δv (§4).
+    """∫CoT = Σ_{j=0}^{n−1} CoT(v_j)·Δv, Δv = (v_max − v_min)/n, v_j = linspace(v_min, v_max, n).
 
-    The paper's 200-point Riemann sum; left endpoints (the protocol does not name them). The error
-    against the exact integral is at most max|CoT'|·(v_max − v_min)²/(2n).
+    The paper's 200-point Riemann sum as its scripts compute it (protocol.md §4): n points with
+    both ends included, weighted by (v_max − v_min)/n: the trapezoid rule on that grid plus the
+    ends' missing half weights, times (n − 1)/n.
     """
     if not v_max > v_min:
         raise ValueError(f"need v_max > v_min, got [{v_min}, {v_max}]")
     if n < 1:
         raise ValueError(f"need n >= 1, got {n}")
-    dv = (v_max - v_min) / n
-    return float(np.sum(curve(v_min + dv * np.arange(n))) * dv)
+    return float(np.sum(curve(np.linspace(v_min, v_max, n))) * (v_max - v_min) / n)
 
 
 def _integrals(table, key, dataset, v_range, max_miss, n):
@@ -118,8 +122,9 @@ def _summary(values: pd.DataFrame, ddof: int) -> pd.DataFrame:
 
 def relative_integrated_cot(table: pd.DataFrame, *, baseline, v_range=None, key: str = "A",
                             dataset: str = "dataset", max_miss: float | None = None,
-                            n: int = 200, ddof: int = 1) -> pd.DataFrame:
-    """Relative ∫CoT per key (Figs 10, 14, 18; protocol.md §4): ∫CoT_key / ∫CoT_baseline.
+                            n: int = 200, ddof: int = 0) -> pd.DataFrame:
+    """Relative ∫CoT per key (Figs 10, 14, 18; protocol.md §4): ∫CoT_key / ∫CoT_baseline, the
+    ratio of the integrals (not the paper's bar convention, the mean of point-wise ratios).
 
     For each dataset a curve per key is fitted (:func:`cot_curve`, ``max_miss``), integrated on the
     same ``v_range`` (None: the common speed range of all fitted curves) and divided by the
@@ -136,7 +141,7 @@ def relative_integrated_cot(table: pd.DataFrame, *, baseline, v_range=None, key:
 def substitution_ranking(table: pd.DataFrame, *, baseline="base", v_range=None,
                          key: str = "param", dataset: str = "dataset", names=None,
                          max_miss: float | None = None, n: int = 200,
-                         ddof: int = 1) -> pd.DataFrame:
+                         ddof: int = 0) -> pd.DataFrame:
     """Δ|∫CoT| = |∫CoT_k − ∫CoT_base| / ∫CoT_base per substituted parameter k (Figs 11–12, §4).
 
     ``table[key]`` names the substituted parameter, ``baseline`` the unsubstituted rows. Returns

@@ -2,8 +2,11 @@
 
 A *generated gait* walks the reference gait until the pelvis passes x = 5 m, then moves the target
 from 1.251 m/s toward v_tar by 0.005 m/s every 10 control steps, re-evaluating all 56 parameters
-P(target) at each change, and measures speed and CoT over x = 20 … 50 m. Every number of the
-protocol is a field of :class:`GaitProtocol`. *Speed control* is the same machinery with a
+P(target) at each change, and measures speed and CoT over x = 20 … 50 m. A gait that falls is
+re-run with the whole window shifted by one offset r ~ U(−2, 2) m per run (ramp from x > 5 + r,
+measurement from 20 + r, steady at 50 + r), up to ``retries`` times, as the published results
+were produced (protocol.md §3 "Retry with a shifted window"); each draw is seeded from (the
+protocol's seed, v_tar, attempt). Every number of the protocol is a field of :class:`GaitProtocol`. *Speed control* is the same machinery with a
 scheduled target (Fig 9). Both run without noise, in one compiled loop, and can return per-step
 traces as a DataFrame (columns :data:`reflexlib.sim.TRACE_COLUMNS`).
 """
@@ -14,7 +17,7 @@ import json
 import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -25,19 +28,26 @@ from . import params as P
 from .parallel import process_pool
 from .energy import GRAVITY
 from .sim import (CONTROL_DT, FALL_REASONS, ID_ROOTX_Q, ID_ROOTX_V, N_TRACE, TRACE_COLUMNS,
-                  control_step, write_trace)
+                  control_step, record_vx, stopped, write_trace)
 from .trial import REFERENCE_VECTORS, Setup, walker_for
 
-#: The stop rule of objective.md (used by speed control): mean v_x of the last 700 steps < 0.05.
+#: The stop rule of objective.md (used by speed control): |mean v_x of the previous 700 steps| < 0.05.
 STOP_WINDOW, STOP_SPEED = 700, 0.05
 
-__all__ = ["GaitProtocol", "GaitResult", "generated_gait", "speed_control", "Schedule", "gait_sweep",
+__all__ = ["GaitProtocol", "GaitResult", "generated_gait", "retry_offset", "speed_control", "Schedule",
+           "gait_sweep",
            "SPEED_CONTROL_A", "SPEED_CONTROL_B"]
 
 
 @dataclass(frozen=True)
 class GaitProtocol:
-    """The numbers of protocol.md §3. Defaults are the published ones."""
+    """The numbers of protocol.md §3. Defaults are the published ones, the retry included.
+
+    ``retries``: how many shifted re-runs a generated gait that falls gets (0: the single
+    deterministic run at r = 0); ``offset_range``: r ~ U(−offset_range, offset_range) m;
+    ``seed``: the protocol seed the offsets derive from (:func:`retry_offset`). Speed control
+    is not retried.
+    """
 
     start_target: float = 1.251     # m/s, target while the reference gait walks
     ramp_step: float = 0.005        # m/s per change
@@ -46,19 +56,30 @@ class GaitProtocol:
     measure_from: float = 20.0      # m
     measure_to: float = 50.0        # m; reaching it = steady
     max_steps: int = 100_000        # control steps
+    retries: int = 20               # shifted re-runs of a gait that falls (published behaviour)
+    offset_range: float = 2.0       # m, r ~ U(−offset_range, offset_range)
+    seed: int = 0                   # protocol seed of the offsets
 
     def __post_init__(self):
         if not (0 <= self.switch_x <= self.measure_from < self.measure_to):
             raise ValueError("GaitProtocol needs 0 <= switch_x <= measure_from < measure_to")
         if self.ramp_step <= 0 or self.ramp_every < 1 or self.max_steps < 1:
             raise ValueError("GaitProtocol needs ramp_step > 0, ramp_every >= 1, max_steps >= 1")
+        if not (isinstance(self.retries, int) and self.retries >= 0):
+            raise ValueError(f"GaitProtocol.retries must be a whole number >= 0, got {self.retries!r}")
+        if not (math.isfinite(self.offset_range) and self.offset_range >= 0):
+            raise ValueError(f"GaitProtocol.offset_range must be a finite number >= 0 m, got {self.offset_range}")
+        if not (isinstance(self.seed, int) and self.seed >= 0):
+            raise ValueError(f"GaitProtocol.seed must be a whole number >= 0, got {self.seed!r}")
 
 
 @dataclass(frozen=True)
 class GaitResult:
     """``steady``: reached ``measure_to`` without falling. ``speed`` and ``cot`` are measured over
     measure_from … the end (NaN when the gait never got past measure_from). ``distance`` is x at
-    the end, ``steps`` the control steps taken."""
+    the end, ``steps`` the control steps taken. ``offset`` is the window shift r (m) of the run
+    reported (0 unless a retry was needed), ``attempts`` the runs made (1 = steady at r = 0; a
+    gait steady at no attempt reports its r = 0 run with attempts = 1 + retries)."""
 
     v_tar: float
     steady: bool
@@ -68,6 +89,8 @@ class GaitResult:
     steps: int
     fell_reason: str | None
     trace: pd.DataFrame | None = field(default=None, repr=False, compare=False)
+    offset: float = 0.0
+    attempts: int = 1
 
 
 @njit(cache=True)
@@ -91,8 +114,9 @@ def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp
     on; one value for a generated gait). Returns (status, speed, cot, x, steps, fall code, trace
     rows): status 1 = reached measure_to, 2 = schedule finished, 0 = fell, stopped or ran out of
     steps. With a schedule (speed control, which has no distance to reach) the trial's stop rule
-    of objective.md also applies: a walker whose last STOP_WINDOW v_x average below STOP_SPEED has
-    stopped (fall code 4), so that standing still or sitting is not counted as walking.
+    of objective.md also applies (:func:`reflexlib.sim.stopped`, the trial's convention): a walker
+    whose previous STOP_WINDOW v_x average below STOP_SPEED in magnitude has stopped (fall code 4),
+    so that standing still or sitting is not counted as walking.
     """
     qpos, qvel = sim[2], sim[3]
     ids = sim[8]
@@ -147,12 +171,9 @@ def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp
         if fall != 0 or j > max_steps:
             return 0, speed, cot, qpos[ids[ID_ROOTX_Q]], j + 1, fall, rows
         if schedule_ends:
-            k = j % STOP_WINDOW
-            vx = qvel[ids[ID_ROOTX_V]]
-            vx_sum += vx - vx_ring[k]
-            vx_ring[k] = vx
-            if j >= STOP_WINDOW and vx_sum / STOP_WINDOW < STOP_SPEED:
+            if stopped(j, vx_sum, STOP_WINDOW, STOP_SPEED):
                 return 0, speed, cot, qpos[ids[ID_ROOTX_Q]], j + 1, 4, rows
+            vx_sum = record_vx(vx_ring, vx_sum, j, qvel[ids[ID_ROOTX_V]])
         j += 1
 
 
@@ -168,7 +189,7 @@ def _coefficients(modulator) -> tuple[np.ndarray, bool]:
 
 
 def _run(modulator, cmd: np.ndarray, schedule_ends: bool, setup: Setup, protocol: GaitProtocol,
-         trace_rows: int, reference=None):
+         trace_rows: int, reference=None, offset: float = 0.0):
     W, clip = _coefficients(modulator)
     ref = P.check_params(REFERENCE_VECTORS[setup.start] if reference is None else reference,
                          what="reference gait")
@@ -177,8 +198,8 @@ def _run(modulator, cmd: np.ndarray, schedule_ends: bool, setup: Setup, protocol
     trace = np.zeros((trace_rows, N_TRACE))
     out = run_gait(w.sim, ref, W, clip, P.BOUNDS, np.ascontiguousarray(cmd, dtype=np.float64),
                    schedule_ends, protocol.start_target, protocol.ramp_step, protocol.ramp_every,
-                   protocol.switch_x, protocol.measure_from, protocol.measure_to,
-                   protocol.max_steps, w.body.mass, trace)
+                   protocol.switch_x + offset, protocol.measure_from + offset,
+                   protocol.measure_to + offset, protocol.max_steps, w.body.mass, trace)
     status, speed, cot, x, steps, fall, rows = out
     df = pd.DataFrame(trace[:rows], columns=TRACE_COLUMNS) if trace_rows else None
     reason = "stopped" if fall == 4 else FALL_REASONS[int(fall)]
@@ -192,8 +213,10 @@ def _check_speed(v, what="v_tar") -> float:
 def generated_gait(modulator, v_tar: float, *, setup: Setup | None = None,
                    protocol: GaitProtocol | None = None, trace: bool = False,
                    reference=None) -> GaitResult:
-    """The generated gait of ``modulator`` at target ``v_tar`` (protocol.md §3).
+    """The generated gait of ``modulator`` at target ``v_tar`` (protocol.md §3), with the retry.
 
+    Run at r = 0; if it falls, re-run with offsets :func:`retry_offset` (attempt 1 …
+    ``protocol.retries``) and report the first steady run. The same call gives the same bits.
     ``setup`` gives the body and delays (noise is never on here); ``reference`` overrides the
     setup's reference gait. With ``trace=True`` the result holds the per-step trace.
     """
@@ -201,10 +224,26 @@ def generated_gait(modulator, v_tar: float, *, setup: Setup | None = None,
     protocol = GaitProtocol() if protocol is None else protocol
     v = _check_speed(v_tar)
     rows = protocol.max_steps + 2 if trace else 0
-    status, speed, cot, x, steps, reason, df = _run(modulator, np.array([v]), False, setup,
-                                                    protocol, rows, reference)
-    return GaitResult(v_tar=v, steady=status == 1, speed=speed, cot=cot, distance=x, steps=steps,
-                      fell_reason=reason, trace=df)
+    first = None
+    for attempt in range(protocol.retries + 1):
+        r = retry_offset(protocol, v, attempt)
+        status, speed, cot, x, steps, reason, df = _run(modulator, np.array([v]), False, setup,
+                                                        protocol, rows, reference, r)
+        g = GaitResult(v_tar=v, steady=status == 1, speed=speed, cot=cot, distance=x, steps=steps,
+                       fell_reason=reason, trace=df, offset=r, attempts=attempt + 1)
+        if g.steady:
+            return g
+        first = g if first is None else first
+    return replace(first, attempts=protocol.retries + 1)
+
+
+def retry_offset(protocol: GaitProtocol, v_tar: float, attempt: int) -> float:
+    """The window shift r (m) of a generated gait's ``attempt`` (0: r = 0, the deterministic run;
+    k ≥ 1: U(−offset_range, offset_range) from SeedSequence([seed, round(v_tar·10⁶), k]))."""
+    if attempt == 0:
+        return 0.0
+    rng = np.random.default_rng(np.random.SeedSequence([protocol.seed, int(round(v_tar * 1e6)), attempt]))
+    return float(rng.uniform(-protocol.offset_range, protocol.offset_range))
 
 
 @dataclass(frozen=True)
@@ -283,7 +322,8 @@ def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, 
 
 # ---- sweeps of many gaits, in parallel, with a cache ----------------------------------------------
 
-SWEEP_COLUMNS = ["variant", "target", "steady", "speed", "cot", "distance", "steps", "fell_reason"]
+SWEEP_COLUMNS = ["variant", "target", "steady", "speed", "cot", "distance", "steps", "fell_reason",
+                 "offset", "attempts"]
 
 
 def _gait_key(W: np.ndarray, clip: bool, v: float, setup: Setup, protocol: GaitProtocol) -> str:
@@ -298,7 +338,7 @@ def _sweep_one(job):
     mod = _Coefficients(coefficients, clip)
     g = generated_gait(mod, v, setup=setup, protocol=protocol)
     return dict(steady=g.steady, speed=g.speed, cot=g.cot, distance=g.distance, steps=g.steps,
-                fell_reason=g.fell_reason)
+                fell_reason=g.fell_reason, offset=g.offset, attempts=g.attempts)
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,23 @@
 """Dataset collection: CMA-ES chains over target speed, resumable and parallel (protocol.md §1).
 
 A *chain* walks a list of target speeds (up: 1.3 → 2.0, down: 1.2 → 0.4 m/s, step 0.1). At each
-target it runs G generations of CMA-ES (pycma, λ = 20, μ = 10, σ0 = 0.1, the bounds box), started
-from the spec's start mean with covariance diag(0.2·|mean|). When the target moves on, the mean and
+target it runs G generations of CMA-ES (pycma, λ = 20, μ = 10 with pycma's active negative weights
+for the other half, σ0 = 0.1), started from the spec's start mean with covariance diag(0.2·|mean|).
+
+Sampling is the published run's (protocol.md §1 "How the published run sampled"):
+
+* **bounds by rejection** (:func:`ask_in_bounds`): each candidate is redrawn whole from the search
+  distribution until all 56 coordinates are inside the bounds table, at most
+  :data:`MAX_REDRAWS` = 100 draws, then clipped. The in-bounds vector is what is evaluated, stored
+  and told. pycma runs without a bound transform (its default transform shrinks the spread of
+  parameters near a bound 2–5×); the vectors are told with ``check_points=False`` so that pycma
+  does not rescale the clipped ones (it would clip a foreign vector's Mahalanobis length), i.e.
+  every told vector enters the update as it is, as in CyberAgent's ``cmaes`` 0.8.2. Active
+  (negative) weights are normalised by n/‖C^-1/2 y‖² in both libraries.
+* **the start gait injected** (:func:`injected`): in the first target of a chain, trial 0 of the
+  first ``inject_start`` generations (published: 2 up, 3 down) is the start mean itself. It is
+  evaluated and told, but not stored in the dataset nor counted in the walking fraction or
+  best/mean f of the convergence log. When the target moves on, the mean and
 covariance carry over, σ resets to σ0 and the evolution paths are emptied: a fresh
 ``CMAEvolutionStrategy`` at the old mean whose sampler (C and its eigen-decomposition) is the old
 one, so the new search samples from σ0²·C_old (:func:`carry_over`).
@@ -51,11 +66,16 @@ from .parallel import process_pool
 from .trial import Setup, evaluate
 
 __all__ = ["ChainSettings", "run_chain", "chain_targets", "carry_over", "sampling_covariance",
-           "DATASET_COLUMNS", "CheckpointMismatch", "read_dataset", "new_strategy"]
+           "DATASET_COLUMNS", "CheckpointMismatch", "read_dataset", "new_strategy", "ask_in_bounds",
+           "injected", "MAX_REDRAWS", "INJECT_START"]
 
 DATASET_COLUMNS = (list(P.NAMES) + ["speed", "cot", "cost", "distance", "target", "generation",
                                     "index", "seed", "chain", "condition"])
-CHECKPOINT_VERSION = 2
+CHECKPOINT_VERSION = 3          # 3: rejection sampling without pycma's bound transform
+#: Draws per candidate before the bounds are enforced by clipping (protocol.md §1).
+MAX_REDRAWS = 100
+#: Generations of the first target whose trial 0 is the start mean, per published chain (§1).
+INJECT_START = {"up": 2, "down": 3}
 
 
 class CheckpointMismatch(RuntimeError):
@@ -85,6 +105,9 @@ class ChainSettings:
     seed: int = 1
     chain: str = "custom"
     setup: Setup = field(default_factory=Setup)
+    #: generations of the first target whose trial 0 is the start mean; None: INJECT_START of
+    #: the chain's direction (0 for a custom chain)
+    inject_start: int | None = None
 
     def __post_init__(self):
         t = tuple(float(x) for x in self.targets)
@@ -97,6 +120,10 @@ class ChainSettings:
             raise ValueError(f"need popsize >= 2 and 1 <= mu <= popsize, got {self.popsize}, {self.mu}")
         if not self.sigma0 > 0 or not self.cov_factor > 0:
             raise ValueError("sigma0 and cov_factor must be > 0")
+        if self.inject_start is None:
+            object.__setattr__(self, "inject_start", INJECT_START.get(self.chain, 0))
+        if not (isinstance(self.inject_start, int) and self.inject_start >= 0):
+            raise ValueError(f"inject_start must be a whole number of generations >= 0, got {self.inject_start!r}")
 
     @classmethod
     def published(cls, direction: str, seed: int = 1, setup: Setup | None = None, **kw):
@@ -116,23 +143,51 @@ class ChainSettings:
 
 
 def new_strategy(mean, settings: ChainSettings, seed: int) -> cma.CMAEvolutionStrategy:
-    """A fresh CMA-ES at ``mean`` with σ0, start stds sqrt(cov_factor·|start mean|), λ, μ, bounds.
+    """A fresh CMA-ES at ``mean`` with σ0, start stds sqrt(cov_factor·|start mean|), λ, μ.
 
-    It samples from a RandomState of its own (pycma's ``randn`` option), seeded with ``seed``:
-    the generator is part of the strategy, travels with it into a checkpoint and back, and no
-    global RNG is involved.
+    No bounds are given to pycma (no bound transform): :func:`ask_in_bounds` keeps the candidates
+    inside the bounds table. It samples from a RandomState of its own (pycma's ``randn``
+    option), seeded with ``seed``: the generator is part of the strategy, travels with it into a
+    checkpoint and back, and no global RNG is involved.
     """
     stds = np.sqrt(settings.cov_factor * np.abs(settings.setup.start_mean))
-    opts = {"popsize": settings.popsize, "CMA_mu": settings.mu, "CMA_stds": stds,
-            "bounds": [P.BOUNDS[:, 0].tolist(), P.BOUNDS[:, 1].tolist()], "seed": np.nan,
+    opts = {"popsize": settings.popsize, "CMA_mu": settings.mu, "CMA_stds": stds, "seed": np.nan,
             "randn": np.random.RandomState(seed).randn,
             "verbose": -9, "verb_disp": 0, "verb_log": 0, "maxiter": np.inf, "tolfun": 0,
             "tolfunhist": 0, "tolflatfitness": np.inf, "tolx": 0, "tolstagnation": np.inf}
     return cma.CMAEvolutionStrategy(np.asarray(mean, float).tolist(), settings.sigma0, opts)
 
 
+def ask_in_bounds(es: cma.CMAEvolutionStrategy, bounds=P.BOUNDS, max_draws: int = MAX_REDRAWS):
+    """λ candidates inside ``bounds`` (protocol.md §1): each is redrawn whole from ``es`` until
+    every coordinate is inside, at most ``max_draws`` draws, and the last draw is then clipped.
+
+    Returns (X, draws, clipped): X a list of λ arrays, ``draws[i]`` the draws candidate i took,
+    ``clipped[i]`` whether none of them was inside and the last one was clipped.
+    """
+    lo, hi = np.asarray(bounds, float)[:, 0], np.asarray(bounds, float)[:, 1]
+    X, draws, clipped = [], [], []
+    for _ in range(es.popsize):
+        for d in range(1, max_draws + 1):
+            x = np.asarray(es.ask(1)[0], float)
+            if np.all((x >= lo) & (x <= hi)):
+                clipped.append(False)
+                break
+        else:
+            x = np.clip(x, lo, hi)
+            clipped.append(True)
+        X.append(x)
+        draws.append(d)
+    return X, draws, clipped
+
+
+def injected(settings: ChainSettings, k: int, generation: int) -> bool:
+    """Is trial 0 of this generation the start mean? (first target, generation < inject_start)."""
+    return k == 0 and generation < settings.inject_start
+
+
 def sampling_covariance(es: cma.CMAEvolutionStrategy) -> np.ndarray:
-    """The covariance ES samples from (before the bound transform): σ² · S C S, S = sigma_vec."""
+    """The covariance ES samples from: σ² · S C S, S = sigma_vec."""
     s = np.asarray(es.sigma_vec.scaling, float) * np.ones(es.N)
     return es.sigma**2 * s[:, None] * es.sm.covariance_matrix * s[None, :]
 
@@ -140,11 +195,9 @@ def sampling_covariance(es: cma.CMAEvolutionStrategy) -> np.ndarray:
 def carry_over(old: cma.CMAEvolutionStrategy, settings: ChainSettings, seed: int):
     """A new search at the old mean and covariance with σ = σ0 and empty evolution paths.
 
-    pycma keeps the mean in its internal (pre-bound-transform) coordinates; it carries over as it
-    is, like the sampler's C and the coordinate scaling.
+    The mean carries over as it is, like the sampler's C and the coordinate scaling.
     """
-    inside = np.clip(old.gp.pheno(old.mean), P.BOUNDS[:, 0], P.BOUNDS[:, 1])  # any valid start
-    new = new_strategy(inside, settings, seed)
+    new = new_strategy(old.mean, settings, seed)
     new.mean = np.array(old.mean, copy=True)
     new.sm = copy.deepcopy(old.sm)
     new.sm.randn = new.opts["randn"]          # the new search's own generator, not a copy of the old
@@ -159,7 +212,19 @@ def _noise_seed(seed: int, target: float, generation: int, index: int) -> np.ran
 def _trial(args):
     x, target, setup, seedseq = args
     r = evaluate(x, target, setup=setup, noise_seed=seedseq)
-    return r.walked, r.speed, r.cot, r.cost, r.distance
+    return r.walked, r.speed, r.cot, r.cost, r.distance, r.steps
+
+
+def _generation_log(target, gen, res, counted, es, draws, clipped, seconds) -> dict:
+    """One convergence row: best/mean f and walking fraction over the counted trials (the
+    injected start mean is not counted), σ, the control steps all trials simulated, the
+    candidates' extra draws and clips, wall seconds."""
+    f = [res[i][3] for i in counted]
+    return dict(target=target, generation=gen, best_f=float(np.min(f)), mean_f=float(np.mean(f)),
+                walking=float(np.mean([res[i][0] for i in counted])), sigma=float(es.sigma),
+                steps=int(sum(r[5] for r in res)), injected=len(res) - len(counted),
+                redraws=int(sum(draws) - len(draws)), clipped=int(sum(clipped)),
+                seconds=seconds)
 
 
 def _write_atomic(path: Path, write) -> None:
@@ -208,8 +273,9 @@ def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
     """Run (or resume) one chain into directory ``out``; returns its dataset.
 
     ``out`` receives ``checkpoint.pkl`` (every generation), ``parts/*.parquet`` (finished
-    targets), ``convergence.csv`` (best and mean f, walking fraction, σ and wall seconds per
-    generation) and,
+    targets), ``convergence.csv`` (per generation: best and mean f and walking fraction of the
+    counted trials, σ, ``steps`` = control steps simulated by all its trials, ``injected``,
+    ``redraws``, ``clipped`` and wall seconds) and,
     at the end, ``dataset.parquet``. An existing checkpoint with other settings is refused with
     :class:`CheckpointMismatch`.
     """
@@ -249,27 +315,30 @@ def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
             while state["gen"] < G:
                 t0 = time.time()
                 gen = state["gen"]
-                X = es.ask()
-                jobs = [(np.asarray(x), target, settings.setup, _noise_seed(settings.seed, target, gen, i))
+                X, draws, clipped = ask_in_bounds(es)
+                counted = list(range(lam))
+                if injected(settings, k, gen):
+                    X[0] = np.array(settings.setup.start_mean, float)
+                    counted = counted[1:]
+                jobs = [(x, target, settings.setup, _noise_seed(settings.seed, target, gen, i))
                         for i, x in enumerate(X)]
                 res = list(pool.map(_trial, jobs, chunksize=max(1, lam // (4 * workers)))) if pool \
                     else [_trial(j) for j in jobs]
                 f = [r[3] for r in res]
-                es.tell(X, f)
-                walked = [r[0] for r in res]
-                for i, (x, r) in enumerate(zip(X, res)):
+                es.tell(X, f, check_points=False)       # told as they are (module docstring)
+                for i in counted:
+                    r = res[i]
                     if r[0]:
-                        state["rows"].append(list(map(float, x)) + [r[1], r[2], r[3], r[4], target, gen, i,
-                                                                     settings.seed, settings.chain,
-                                                                     settings.setup.name])
-                state["convergence"].append(dict(target=target, generation=gen, best_f=float(np.min(f)),
-                                                 mean_f=float(np.mean(f)), walking=float(np.mean(walked)),
-                                                 sigma=float(es.sigma), seconds=time.time() - t0))
+                        state["rows"].append(list(map(float, X[i])) + [r[1], r[2], r[3], r[4], target, gen, i,
+                                                                        settings.seed, settings.chain,
+                                                                        settings.setup.name])
+                state["convergence"].append(_generation_log(target, gen, res, counted, es, draws,
+                                                            clipped, time.time() - t0))
                 state["gen"] = gen + 1
                 state["elapsed"] += time.time() - t0
                 done += lam
                 _checkpoint(out, ck, state)
-                prog.line(done, target, gen, G, f, walked)
+                prog.line(done, target, gen, G, [f[i] for i in counted], [res[i][0] for i in counted])
             # the target is finished: its part first, then a checkpoint pointing past it
             part = _part_path(out, k, target)
             _write_atomic(part, lambda p: _frame(state["rows"]).to_parquet(p, index=False))

@@ -162,6 +162,25 @@ def control_step(sim, p, eps, noisy):
 
 
 @njit(cache=True)
+def stopped(j, window_sum, window, speed):
+    """The stop rule of objective.md at control step j (0-based), after the step and before its
+    v_x is recorded: j ≥ window + 1 and |mean of the previous ``window`` v_x| < ``speed`` (the
+    published code: ``num > 700 and abs(mean(vel[-700:])) < 0.05``). ``window_sum`` is the sum
+    of the ring :func:`record_vx` keeps."""
+    return j > window and abs(window_sum / window) < speed
+
+
+@njit(cache=True)
+def record_vx(ring, window_sum, j, vx):
+    """Record step j's v_x in the ring of the last ``len(ring)`` values; returns the new sum."""
+    k = j % ring.shape[0]
+    if j >= ring.shape[0]:
+        window_sum -= ring[k]
+    ring[k] = vx
+    return window_sum + vx
+
+
+@njit(cache=True)
 def energy_rate(sim):
     """Metabolic rate of the step just taken (objective.md), per muscle left in ``rates``."""
     (mptr, dptr, qpos, qvel, xpos, sens, ctrl, warn, ids, mus, hist, ist, fst, u, rates, delays) = sim

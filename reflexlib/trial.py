@@ -2,8 +2,11 @@
 
 ``evaluate(params, v_tar, setup=Setup.normal(), noise_seed=None) -> TrialResult``: reset, up to T
 control steps with fixed parameters, the per-step cost c_t and the end term, the fall and stop
-rules. With ``noise_seed`` the optimisation noise is on: after the first 1000 control steps each
-stimulation is multiplied by (1 + ε), ε ~ N(0, σ²), drawn from ``numpy.random.default_rng(seed)``.
+rules. With ``noise_seed`` the optimisation noise is on: from control step j = 1001 (0-based; the
+published code tests ``j > 1000``) each stimulation is multiplied by (1 + ε), ε ~ N(0, σ²), drawn
+from ``numpy.random.default_rng(seed)`` (controller.md "Output"). The stop rule is objective.md's:
+at control step j ≥ 701, after the step and before its v_x is recorded, |mean of the previous 700
+v_x| < 0.05 m/s ends the trial (the step's energy and cost count; :func:`reflexlib.sim.stopped`).
 """
 from __future__ import annotations
 
@@ -18,7 +21,8 @@ from . import params as P
 from .controller import DELAYS
 from .energy import cost_of_transport
 from .model import BODIES, Body
-from .sim import CONTROL_DT, FALL_REASONS, ID_ROOTX_Q, ID_ROOTX_V, ID_TORSO_Q, Walker, control_step
+from .sim import (CONTROL_DT, FALL_REASONS, ID_ROOTX_Q, ID_ROOTX_V, ID_TORSO_Q, Walker, control_step,
+                  record_vx, stopped)
 
 __all__ = ["Setup", "TrialResult", "evaluate", "walker_for", "SETUPS"]
 
@@ -28,7 +32,8 @@ class Setup:
     """Everything about a trial that is not the parameters or the target speed.
 
     Defaults are the paper's: normal body, delays (4, 2, 1) control steps, cost weights
-    α_c = 5000, α_v = 5, α_t = 1, T = 5000 control steps, optimisation noise σ = 0.1 from step 1000.
+    α_c = 5000, α_v = 5, α_t = 1, T = 5000 control steps, optimisation noise σ = 0.1 from control
+    step ``noise_start`` = 1001 on (0-based, the first noisy step).
     ``start`` names the parameter vector used as start mean and reference gait ("normal",
     "short_body" or "double_delay", controller.md).
     """
@@ -41,10 +46,11 @@ class Setup:
     alpha_t: float = 1.0
     T: int = 5000
     noise: float = 0.1
-    noise_start: int = 1000
+    noise_start: int = 1001
     start: str = "normal"
     #: Cost terms (objective.md): fall penalty while t < fall_window, end term around cot_offset,
-    #: cap, and the stop rule (mean of the last stop_window v_x below stop_speed after that step).
+    #: cap, and the stop rule (from step stop_window + 1 on, |mean of the previous stop_window v_x|
+    #: below stop_speed).
     fall_penalty: float = 5000.0
     fall_window: int = 702
     cot_offset: float = 0.3
@@ -170,16 +176,12 @@ def run_trial(sim, p, T, eps, noise_start, v_tar, alpha_t, alpha_v, fall_penalty
             c += fall_penalty
         cost += c
         sum_vx += vx
-        k = t % stop_window
-        if t >= stop_window:
-            window_sum -= vx_ring[k]
-        vx_ring[k] = vx
-        window_sum += vx
         if fall != 0:
             break
-        if t >= stop_window and window_sum / stop_window < stop_speed:
+        if stopped(t, window_sum, stop_window, stop_speed):
             fall = 4
             break
+        window_sum = record_vx(vx_ring, window_sum, t, vx)
     return steps, fall, energy, cost, sum_vx, x_last
 
 

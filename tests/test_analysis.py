@@ -48,20 +48,22 @@ def test_cot_curve_needs_three_points():
         an.cot_curve(g)
 
 
-def test_integrated_cot_rectangle_rule_error_bound():
+def test_integrated_cot_is_the_published_sum():
+    """sum(CoT(linspace(a, b, n))) · (b − a)/n, as the published scripts compute it."""
     c = an.cot_curve(gaits())
     a, b, n = 0.7, 1.6, 200
     P = np.polyint(Q)
     exact = np.polyval(P, b) - np.polyval(P, a)
-    dQ = np.polyder(Q)
-    fmax = max(abs(np.polyval(dQ, a)), abs(np.polyval(dQ, b)))   # f' linear: max at an end
-    bound = fmax * (b - a) ** 2 / (2 * n)
     got = an.integrated_cot(c, a, b, n)
-    assert abs(got - exact) <= bound
-    # left endpoints exactly: the error of the left rule for a quadratic is known in closed form
-    dv = (b - a) / n
-    assert got == pytest.approx(sum(np.polyval(Q, a + j * dv) for j in range(n)) * dv, rel=1e-12)
-    assert abs(got - exact) > 1e-6     # and it is not the midpoint rule (nearly exact here)
+    grid = [a + j * (b - a) / (n - 1) for j in range(n)]          # both ends included
+    assert got == pytest.approx(sum(np.polyval(Q, v) for v in grid) * (b - a) / n, rel=1e-12)
+    # the trapezoid rule on the grid plus both ends' missing half weights, scaled by (n − 1)/n;
+    # what is left is the trapezoid's error, (b − a) h² max|Q''| / 12 ≈ 1e-6
+    h = (b - a) / (n - 1)
+    approx = (exact + h * (np.polyval(Q, a) + np.polyval(Q, b)) / 2) * (n - 1) / n
+    assert got == pytest.approx(approx, abs=(b - a) * h**2 * 2 * Q[0] / 12 * 1.01)
+    left = sum(np.polyval(Q, a + j * (b - a) / n) for j in range(n)) * (b - a) / n
+    assert abs(got - left) > 1e-5      # not the left-endpoint rule
 
 
 def test_integrated_cot_validates_range():
