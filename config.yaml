@@ -67,6 +67,9 @@ gait_protocol:                 # protocol.md §3
   measure_from: 20.0
   measure_to: 50.0
   max_steps: 100000
+  retries: 20                  # a gait that falls is re-run with the window shifted by r ~ U(-2, 2) m
+  offset_range: 2.0
+  seed: 0                      # the offsets' seed (with v_tar and the attempt)
 
 figures:
   fig8_speeds: [0.9, 1.25, 1.6]

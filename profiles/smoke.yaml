@@ -40,6 +40,7 @@ gait_protocol:
   measure_from: 2.0
   measure_to: 4.0
   max_steps: 4000
+  offset_range: 0.5            # retry offsets inside this short window
 figures:
   fig8_speeds: [1.1, 1.2, 1.3]
   fig15_speed: 1.1

@@ -57,6 +57,13 @@ properties:
       measure_from: {type: number, minimum: 0, default: 20.0}
       measure_to: {type: number, exclusiveMinimum: 0, default: 50.0}
       max_steps: {type: integer, minimum: 1, default: 100000}
+      retries:
+        type: integer
+        minimum: 0
+        default: 20
+        description: re-runs of a generated gait that falls, each with the window shifted by one offset r (0 = the single run at r = 0)
+      offset_range: {type: number, minimum: 0, default: 2.0, description: "m; r ~ U(-offset_range, offset_range)"}
+      seed: {type: integer, minimum: 0, default: 0, description: seed of the offsets (with v_tar and the attempt)}
   conditions:
     type: object
     minProperties: 1
@@ -114,7 +121,7 @@ $defs:
       mu: {type: integer, minimum: 1, default: 10}
       sigma0: {type: number, exclusiveMinimum: 0, default: 0.1}
       trial_steps: {type: integer, minimum: 1, default: 5000}
-      noise_start: {type: integer, minimum: 0, default: 1000}
+      noise_start: {type: integer, minimum: 0, default: 1001, description: "first control step (0-based) with optimisation noise; the published code tests j > 1000"}
       A:
         type: array
         minItems: 1

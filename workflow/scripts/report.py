@@ -69,10 +69,20 @@ s += ["## Generated gaits (Fig 10 left, protocol §3)\n",
       "of the target, CoT about 0.44–0.57.\n"]
 if gg is not None and not gg.empty:
     steady = gg[gg.steady.astype(bool)]
-    s.append(f"Ours: {len(steady)}/{len(gg)} gaits steady; |speed − target| median "
+    s.append(f"Ours: {len(steady)} of {len(gg)} gaits steady; |speed − target| median "
              f"{fmt((steady.speed - steady.target).abs().median())} m/s, max "
              f"{fmt((steady.speed - steady.target).abs().max())}; CoT {fmt(steady.cot.min())}–"
              f"{fmt(steady.cot.max())}.\n")
+    if "attempts" in gg.columns:    # the published protocol's retry with a shifted window (§3)
+        retried = gg[gg.attempts > 1]
+        gp = sm.config.get("gait_protocol", {})
+        w = gp.get("offset_range", 2.0)
+        s.append(f"Retry with a shifted window (up to {gp.get('retries', 20)} re-runs, offset "
+                 f"r ~ U(−{w:g}, {w:g}) m): {len(retried[retried.steady.astype(bool)])} gaits needed one "
+                 f"and walked, {len(retried[~retried.steady.astype(bool)])} fell at every attempt; the other "
+                 f"{len(gg) - len(retried)} walked at r = 0.\n")
+        s.append(md(retried, cols=["condition", "dataset", "variant", "target", "steady", "attempts", "offset",
+                                   "speed", "cot"]))
 s += [fig("fig10_cot", "Fig 10"), "### Relative ∫CoT against A (Fig 10 right)\n",
       "Paper: ∫CoT falls as A grows, about −1% at A = 10⁶ (n = 3).\n",
       md(table("fig10_relative_integrated_cot.csv"), cols=["variant", "mean", "std", "n", "v_min", "v_max",
