@@ -9,7 +9,7 @@ from reflexlib import controller as C
 from reflexlib import params as P
 from reflexlib.energy import f_a, f_m, g_length, metabolic_rate, muscle_masses
 from reflexlib.model import BODIES, build_model, initial_state, mjcf
-from reflexlib.sim import Walker
+from reflexlib.sim import Walker, stopped
 from reflexlib.trial import Setup, evaluate, run_trial, walker_for
 
 # ---- model ---------------------------------------------------------------------------------------
@@ -364,3 +364,40 @@ def test_unstable_simulation_ends_as_a_fall():
     assert fall == 3 and steps == 1
     w.reset(P.REFERENCE_GAIT)                       # a reset walker walks again
     assert w.step(P.REFERENCE_GAIT)[1] is None
+
+
+def test_noise_first_changes_a_stimulation_at_step_1001():
+    """controller.md: noise from control step j = 1001 (0-based; the published code tests j > 1000)."""
+    assert Setup().noise_start == 1001
+    quiet = evaluate(P.REFERENCE_GAIT, 1.25, setup=Setup(T=1001))
+    noisy = evaluate(P.REFERENCE_GAIT, 1.25, setup=Setup(T=1001), noise_seed=5)
+    assert noisy == quiet                           # steps 0 … 1000 carry no noise: the same bits
+    quiet = evaluate(P.REFERENCE_GAIT, 1.25, setup=Setup(T=1002))
+    noisy = evaluate(P.REFERENCE_GAIT, 1.25, setup=Setup(T=1002), noise_seed=5)
+    assert noisy.energy != quiet.energy             # step 1001's stimulations are noisy
+
+
+def test_stop_rule_at_step_701_on_the_previous_700_speeds():
+    """objective.md: at step j >= 701, after the step and before its v_x is recorded, stop if
+    |mean of v_x of steps j-700 … j-1| < stop_speed; the stopping step's cost counts."""
+    w = walker_for(Setup().body, Setup().delays)
+    w.reset(P.REFERENCE_GAIT)
+    vx, cost = [], 0.0
+    for t in range(703):
+        w.step(P.REFERENCE_GAIT)
+        v, th = w.data.qvel[0], w.data.qpos[2]
+        vx.append(v)
+        cost += -1 + th**2 + min(1.0, 5.0 * (v - 1.25) ** 2)
+        if t == 701:
+            cost_701, x_701 = cost, w.x
+    m701 = abs(np.mean(vx[1:701]))                  # the window the test at j = 701 sees
+    assert abs(m701 - abs(np.mean(vx[2:702]))) > 1e-6 and abs(m701 - abs(np.mean(vx[0:700]))) > 1e-6
+    stop = evaluate(P.REFERENCE_GAIT, 1.25, setup=Setup(stop_speed=m701 + 1e-9))
+    assert stop.fell_reason == "stopped" and not stop.walked and stop.steps == 702   # stopped at j = 701
+    assert stop.distance == x_701
+    cot = stop.energy / (abs(x_701) * 9.8 * 80)
+    assert stop.cost == pytest.approx(cost_701 + 5000 * (cot - 0.3), rel=1e-12)
+    later = evaluate(P.REFERENCE_GAIT, 1.25, setup=Setup(stop_speed=m701 - 1e-9, T=703))
+    assert later.steps != 702                                # just above the speed: no stop at j = 701
+    assert not stopped(700, 0.0, 700, 0.05) and stopped(701, 0.0, 700, 0.05)
+    assert not stopped(701, -700 * 1.0, 700, 0.05)          # walking backwards is not standing still

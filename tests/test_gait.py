@@ -1,4 +1,5 @@
 """Generated gaits and speed control; the fidelity test of the whole core against the paper's data."""
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 
 from reflexlib import params as P
 from reflexlib.gait import (SPEED_CONTROL_B, GaitProtocol, Schedule, gait_sweep, generated_gait,
-                            speed_control)
+                            retry_offset, speed_control)
 from reflexlib.pwls import Modulator
 from reflexlib.sim import QPOS_COLUMNS, TRACE_COLUMNS
 
@@ -33,16 +34,46 @@ SHORT = GaitProtocol(switch_x=1.0, measure_from=2.0, measure_to=5.0, max_steps=3
 
 @pytest.mark.parametrize("A, file", [(1, "modulator_normal1_A1.csv"), (1e6, "modulator_normal1_A1e6.csv")])
 def test_published_modulators_reproduce_the_published_gaits(A, file):
-    """Speed and CoT at every target 0.8-1.6 m/s within 0.5% of the paper's runs."""
+    """Speed and CoT at every target 0.75-1.6 m/s within 0.5% of the paper's runs, with the
+    published protocol's retry (0.75 m/s falls at r = 0 and walks with a shifted window)."""
     mod = Modulator.read_csv(published(file))
     ref = pd.read_csv(published("gaits_normal1.csv"))
-    ref = ref[(ref.A == A) & (ref.target >= 0.8 - 1e-9)]
-    assert len(ref) == 9
+    ref = ref[ref.A == A]
+    assert len(ref) == 10 and ref.target.min() == 0.75
     for _, r in ref.iterrows():
         g = generated_gait(mod, r.target)
         assert g.steady, f"A={A} v_tar={r.target} fell ({g.fell_reason}) at x={g.distance:.2f}"
         assert g.speed == pytest.approx(r.speed, rel=0.005), (A, r.target)
         assert g.cot == pytest.approx(r.cot, rel=0.005), (A, r.target)
+        assert (g.offset == 0.0) == (g.attempts == 1)
+        assert 50.0 + g.offset < g.distance < 50.02 + g.offset      # steady at 50 + r
+    slow = generated_gait(mod, 0.75)
+    assert slow.attempts > 1 and slow == generated_gait(mod, 0.75)   # retried, the same bits again
+    assert slow.speed == generated_gait(mod, 0.75).speed
+
+
+def test_retry_is_seeded_and_can_be_switched_off():
+    mod = Modulator.read_csv(published("modulator_normal1_A1.csv"))
+    once = generated_gait(mod, 0.75, protocol=GaitProtocol(retries=0))
+    assert not once.steady and once.attempts == 1 and once.offset == 0.0   # falls at r = 0
+    # a gait steady at no attempt reports its r = 0 run and how many runs were made
+    lazy = constant(P.BOUNDS[:, 0])                # all stimulations off after the switch
+    short = GaitProtocol(switch_x=1.0, measure_from=2.0, measure_to=5.0, max_steps=3000, offset_range=0.5)
+    never = generated_gait(lazy, 1.0, protocol=replace(short, retries=2))
+    first = generated_gait(lazy, 1.0, protocol=replace(short, retries=0))
+    assert not never.steady and never.attempts == 3 and never.offset == 0.0
+    assert never == replace(first, attempts=3)
+    p = GaitProtocol()
+    assert (p.retries, p.offset_range, p.seed) == (20, 2.0, 0)
+    r = [retry_offset(p, 0.75, k) for k in range(1, 200)]
+    assert retry_offset(p, 0.75, 0) == 0.0 and all(-2.0 <= x <= 2.0 for x in r)
+    assert min(r) < -1.5 and max(r) > 1.5 and len(set(r)) == len(r)
+    assert r[0] == retry_offset(GaitProtocol(), 0.75, 1)                       # seeded
+    assert r[0] != retry_offset(GaitProtocol(seed=1), 0.75, 1) != retry_offset(p, 0.8, 1)
+    with pytest.raises(ValueError, match="retries"):
+        GaitProtocol(retries=-1)
+    with pytest.raises(ValueError, match="offset_range"):
+        GaitProtocol(offset_range=float("nan"))
 
 
 def test_protocol_measures_20_to_50_m():

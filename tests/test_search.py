@@ -1,5 +1,7 @@
 """Dataset sweeps: tiny chains, kill -9 and resume, workers, covariance carry-over, mismatches."""
+import math
 import os
+import pickle
 import signal
 import subprocess
 import sys
@@ -11,9 +13,10 @@ import pandas as pd
 import pytest
 
 from reflexlib import params as P
-from reflexlib.search import (DATASET_COLUMNS, ChainSettings, CheckpointMismatch, carry_over,
-                              chain_targets, new_strategy, run_chain, sampling_covariance)
-from reflexlib.trial import Setup
+from reflexlib.search import (DATASET_COLUMNS, MAX_REDRAWS, ChainSettings, CheckpointMismatch,
+                              _es_seed, _noise_seed, ask_in_bounds, carry_over, chain_targets,
+                              new_strategy, run_chain, sampling_covariance)
+from reflexlib.trial import Setup, evaluate
 
 TINY = dict(targets=(1.3, 1.4), generations=3, popsize=6, mu=3, seed=4,
             setup=Setup(T=250, noise_start=100))
@@ -35,7 +38,8 @@ def test_tiny_chain_dataset(tmp_path):
     assert set(ds.target) <= {1.3, 1.4} and set(ds.generation) <= {0, 1, 2}
     assert ds.speed.between(0, 3).all() and (ds.cot > 0).all()
     conv = pd.read_csv(tmp_path / "a" / "convergence.csv")
-    assert len(conv) == 6 and {"best_f", "mean_f", "walking", "sigma"} <= set(conv.columns)
+    assert len(conv) == 6 and {"best_f", "mean_f", "walking", "sigma", "steps"} <= set(conv.columns)
+    assert conv.steps.between(6, 6 * 250).all()
     assert pd.read_parquet(tmp_path / "a" / "dataset.parquet").equals(ds)
     # a finished chain run again returns the same dataset without computing anything
     t = time.time()
@@ -44,7 +48,7 @@ def test_tiny_chain_dataset(tmp_path):
 
 
 def test_workers_do_not_change_the_dataset(tmp_path):
-    s = ChainSettings(**TINY)
+    s = ChainSettings(**{**TINY, "chain": "up"})      # with the start mean injected
     a = run_chain(s, tmp_path / "one", workers=1, stream=open(os.devnull, "w"))
     b = run_chain(s, tmp_path / "two", workers=2, stream=open(os.devnull, "w"))
     pd.testing.assert_frame_equal(a, b)
@@ -168,3 +172,87 @@ def test_killed_chain_leaves_no_worker_behind(tmp_path):
     alive = [w for w in workers if Path(f"/proc/{w}/stat").exists()
              and Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
     assert not alive, f"workers still running after the chain was killed: {alive}"
+
+
+# ---- sampling as the published run did (protocol.md §1) ------------------------------------------
+def _truncated_normal(mu, sd, lo, hi):
+    """Mean and std of N(mu, sd²) truncated to [lo, hi]."""
+    phi = lambda z: math.exp(-z * z / 2) / math.sqrt(2 * math.pi)       # noqa: E731
+    Phi = lambda z: 0.5 * (1 + math.erf(z / math.sqrt(2)))              # noqa: E731
+    a, b = (lo - mu) / sd, (hi - mu) / sd
+    Z = Phi(b) - Phi(a)
+    m = (phi(a) - phi(b)) / Z
+    var = 1 + (a * phi(a) - b * phi(b)) / Z - m * m
+    return mu + sd * m, sd * math.sqrt(var)
+
+
+def test_rejection_sampler_gives_the_truncated_gaussian_near_a_bound():
+    """A coordinate 0.3 σ below its upper bound: the accepted samples' mean and spread are the
+    truncated Gaussian's. pycma's bound transform (the old sampler) shrinks the spread instead."""
+    s = ChainSettings(**{**TINY, "popsize": 20, "mu": 10})
+    i = P.NAMES.index("p_SOL")
+    lo, hi = P.BOUNDS[i]
+    sd = s.sigma0 * math.sqrt(s.cov_factor * abs(P.START_MEAN[i]))
+    mean = (P.BOUNDS[:, 0] + P.BOUNDS[:, 1]) / 2          # every other coordinate far inside
+    mean[i] = hi - 0.3 * sd
+    es = new_strategy(mean, s, 11)
+    X = np.array([x for _ in range(150) for x in ask_in_bounds(es)[0]])
+    assert ((X >= P.BOUNDS[:, 0]) & (X <= P.BOUNDS[:, 1])).all()
+    m_t, s_t = _truncated_normal(mean[i], sd, lo, hi)
+    assert X[:, i].mean() == pytest.approx(m_t, abs=4 * s_t / math.sqrt(len(X)))
+    assert X[:, i].std() == pytest.approx(s_t, rel=0.06)
+    assert X[:, 0 if i else 1].std() == pytest.approx(s.sigma0 * math.sqrt(0.2 * abs(P.START_MEAN[0 if i else 1])),
+                                                      rel=0.06)   # a coordinate far inside: untouched
+    import cma
+    old = cma.CMAEvolutionStrategy(mean.tolist(), s.sigma0, {
+        "CMA_stds": np.sqrt(s.cov_factor * np.abs(P.START_MEAN)), "popsize": 20, "verbose": -9,
+        "bounds": [P.BOUNDS[:, 0].tolist(), P.BOUNDS[:, 1].tolist()], "seed": 11})
+    Y = np.array([x for _ in range(150) for x in old.ask()])
+    assert Y[:, i].std() < 0.8 * s_t            # the transformed sampler is measurably different
+
+
+def test_rejection_sampler_clips_after_100_draws():
+    s = ChainSettings(**TINY)
+    i = P.NAMES.index("p_SOL")
+    mean = (P.BOUNDS[:, 0] + P.BOUNDS[:, 1]) / 2
+    mean[i] = P.BOUNDS[i, 1] + 1.0                 # about 100 σ above the bound: never inside
+    es = new_strategy(mean, s, 2)
+    X, draws, clipped = ask_in_bounds(es)
+    assert draws == [MAX_REDRAWS] * s.popsize and all(clipped)
+    assert all(x[i] == P.BOUNDS[i, 1] for x in X)
+    assert all(((x >= P.BOUNDS[:, 0]) & (x <= P.BOUNDS[:, 1])).all() for x in X)
+    ok, d, c = ask_in_bounds(new_strategy(P.START_MEAN, s, 2))
+    assert not any(c) and all(1 <= k <= MAX_REDRAWS for k in d)
+
+
+def test_start_mean_is_injected_told_and_not_counted(tmp_path):
+    """Trial 0 of generation 0 of the first target is the start mean: evaluated and told (the
+    strategy's new mean is what telling it gives), but in no dataset row or statistic."""
+    s = ChainSettings(**{**TINY, "targets": (1.3,), "generations": 1, "chain": "up"})
+    assert s.inject_start == 2 and ChainSettings.published("down").inject_start == 3
+    assert ChainSettings(**TINY).inject_start == 0
+    ds = run_chain(s, tmp_path / "i", workers=1, stream=open(os.devnull, "w"))
+    # the same generation by hand
+    es = new_strategy(P.START_MEAN, s, _es_seed(s, 0))
+    X, _, _ = ask_in_bounds(es)
+    X[0] = P.START_MEAN.copy()
+    rs = [evaluate(x, 1.3, setup=s.setup, noise_seed=_noise_seed(s.seed, 1.3, 0, k)) for k, x in enumerate(X)]
+    assert rs[0].walked                            # the start mean walks these 250 steps ...
+    assert 0 not in set(ds["index"])               # ... but is not in the dataset
+    assert len(ds) == sum(r.walked for r in rs[1:])
+    conv = pd.read_csv(tmp_path / "i" / "convergence.csv").iloc[0]
+    assert conv.walking == pytest.approx(np.mean([r.walked for r in rs[1:]]))
+    assert conv.best_f == min(r.cost for r in rs[1:]) and conv.mean_f == pytest.approx(np.mean([r.cost for r in rs[1:]]))
+    assert conv.injected == 1 and conv.steps == sum(r.steps for r in rs)
+    with open(tmp_path / "i" / "checkpoint.pkl", "rb") as fh:
+        told = pickle.load(fh)["es"]
+    es.tell(X, [r.cost for r in rs], check_points=False)
+    np.testing.assert_array_equal(told.mean, es.mean)
+    assert not np.array_equal(told.mean, _told_without_injection(s, rs))
+
+
+def _told_without_injection(s, rs):
+    es = new_strategy(P.START_MEAN, s, _es_seed(s, 0))
+    X, _, _ = ask_in_bounds(es)
+    es.tell(X, [r.cost for r in rs], check_points=False)
+    return es.mean
