@@ -13,7 +13,8 @@ Conventions (the published scripts', published_numbers.md, unless said otherwise
 * A relative ∫CoT (Figs 10, 14, 18) is the ratio of the integrals, ∫CoT_A / ∫CoT_1 per dataset.
   (The paper's Fig 10 *bars* are instead the mean of point-wise curve ratios, CoT_A(v)/CoT_1(v)
   over the grid: published_numbers.md gives both; we report the ratio of integrals.)
-* mean ± std over datasets uses ``np.std`` (``ddof=0``) as the published scripts do (n = 2–3);
+* mean ± std over datasets uses ``np.std`` (``ddof=0``) as the published scripts do (n = 2–3;
+  the std is NaN for a single dataset);
   mean ± std over gait cycles uses ``ddof=0`` too (a description of the cycles seen). Both are
   keywords.
 * A (key, dataset) whose curve cannot be fitted (fewer than 3 usable gaits) gives NaN; ``n``
@@ -115,8 +116,11 @@ def _check_baseline(ints, baseline, key):
 
 
 def _summary(values: pd.DataFrame, ddof: int) -> pd.DataFrame:
-    stats = pd.DataFrame({"mean": values.mean(axis=1), "std": values.std(axis=1, ddof=ddof),
-                          "n": values.notna().sum(axis=1)})
+    """mean, std (``ddof``; NaN with fewer than 2 values: one dataset has no spread to report)
+    and n per row."""
+    n = values.notna().sum(axis=1)
+    std = values.std(axis=1, ddof=ddof).where(n >= 2)
+    stats = pd.DataFrame({"mean": values.mean(axis=1), "std": std, "n": n})
     return pd.concat([stats, values], axis=1)
 
 

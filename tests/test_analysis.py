@@ -236,3 +236,15 @@ def test_contact_chatter_is_not_a_gait_cycle():
     pd.testing.assert_frame_equal(a[["start", "end", "duration"]], b[["start", "end", "duration"]])
     # the scuff joins the stance before it: toe-off moves to its end, within min_phase
     assert ((a.toe_off - b.toe_off) * dt).between(0, an.MIN_PHASE).all()
+
+
+def test_mean_and_std_over_datasets_are_the_published_np_std():
+    """published_numbers.md: mean ± np.std (ddof = 0) over datasets; one dataset has no std."""
+    t = pd.concat([gaits(Q, A=1, dataset=d) for d in ("d1", "d2", "d3")]
+                  + [gaits(tuple(np.array(Q) * f), A=10, dataset=d)
+                     for f, d in ((0.9, "d1"), (0.95, "d2"), (1.0, "d3"))], ignore_index=True)
+    r = an.relative_integrated_cot(t, baseline=1, v_range=(0.7, 1.6))
+    assert r.loc[10, "mean"] == pytest.approx(0.95, rel=1e-9)
+    assert r.loc[10, "std"] == pytest.approx(np.std([0.9, 0.95, 1.0]), rel=1e-9)   # not ddof = 1
+    one = an.relative_integrated_cot(t[t.dataset == "d1"], baseline=1, v_range=(0.7, 1.6))
+    assert one.loc[10, "n"] == 1 and np.isnan(one.loc[10, "std"])
