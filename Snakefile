@@ -1,6 +1,7 @@
 # The reproduction of Koseki, Hayashibe & Owaki (2024) as a data flow:
 #   chains (condition x seed x direction) -> merged dataset -> modulators per A
-#   -> gait sweeps (A series, 56 substitutions, circuits) -> notebooks (figures, tables) -> REPORT.md
+#   -> gait sweeps (A series, 56 substitutions, circuits), speed transitions
+#   -> notebooks (figures, tables) -> REPORT.md
 #
 #   snakemake --cores 2                                   the paper's full study (config.yaml)
 #   snakemake --cores 2 --configfile profiles/quick.yaml  a real but small study (< 1 h)
@@ -20,6 +21,7 @@ validate(config, "workflow/schemas/config.schema.yaml")
 include: "workflow/rules/common.smk"
 include: "workflow/rules/dataset.smk"
 include: "workflow/rules/modulator.smk"
+include: "workflow/rules/transitions.smk"
 include: "workflow/rules/figures.smk"
 
 

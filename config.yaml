@@ -68,6 +68,13 @@ gait_protocol:                 # protocol.md §3
   measure_to: 50.0
   max_steps: 100000
 
+transitions:                   # beyond the paper: how fast can P(v) change speed? (notebook 07)
+  A: [1]                       # the figure condition's first-dataset modulators to study
+  pairs: [[0.8, 1.2], [1.0, 1.4], [0.8, 1.6]]   # each walked up and back down
+  rates: [0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 1.0, step]   # m/s²; step = instantaneous
+  strategies: [ramp, strike, filter, strike_filter]
+  phases: 5                    # start offsets within one stride
+
 figures:
   fig8_speeds: [0.9, 1.25, 1.6]
   fig15_speed: 1.0

@@ -5,3 +5,7 @@
 results: results/published
 run: [published]
 figure_condition: published
+# The transitions study (notebook 07) on the A = 1 modulator with config.yaml's grid: 6 transitions
+# × 8 rates × 4 strategies × 5 start phases = 960 runs.
+transitions:
+  A: [1]

@@ -35,3 +35,6 @@ conditions:
 figures:                       # inside the span of the quick datasets
   fig8_speeds: [1.15, 1.25, 1.3]
   fig15_speed: 1.2
+# The transitions study inside the quick modulators' span (1.1-1.3 m/s).
+transitions:
+  pairs: [[1.1, 1.3]]

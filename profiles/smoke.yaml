@@ -47,3 +47,13 @@ figures:
   snapshot_every: 0.25
   video: true
   speed_control: true
+transitions:                   # one short transition, two rates, two strategies, one start phase
+  pairs: [[1.1, 1.3]]
+  both_directions: false
+  rates: [0.1, step]
+  strategies: [ramp, strike]
+  phases: 1
+  lead: 3.0
+  hold: 2.0
+  baseline_measure: 3.0
+  power_grid: 0.2

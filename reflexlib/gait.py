@@ -24,12 +24,15 @@ from numba import njit
 from . import params as P
 from .parallel import process_pool
 from .energy import GRAVITY
-from .sim import (CONTROL_DT, FALL_REASONS, ID_ROOTX_Q, ID_ROOTX_V, N_TRACE, TRACE_COLUMNS,
-                  control_step, write_trace)
+from .sim import (CONTROL_DT, FALL_REASONS, ID_ROOTX_Q, ID_ROOTX_V, N_TRACE, S_TOUCH,
+                  TRACE_COLUMNS, control_step, write_trace)
 from .trial import REFERENCE_VECTORS, Setup, walker_for
 
 #: The stop rule of objective.md (used by speed control): mean v_x of the last 700 steps < 0.05.
 STOP_WINDOW, STOP_SPEED = 700, 0.05
+#: A touch-down counts as a heel strike after at least this many control steps of swing (0.05 s,
+#: analysis.MIN_PHASE): shorter gaps are the toe scuffs right after toe-off (stance_phases).
+STRIKE_MIN_SWING = 10
 
 __all__ = ["GaitProtocol", "GaitResult", "generated_gait", "speed_control", "Schedule", "gait_sweep",
            "SPEED_CONTROL_A", "SPEED_CONTROL_B"]
@@ -84,7 +87,8 @@ def _modulate(W, v, clip, bounds, out):
 
 @njit(cache=True)
 def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp_step, ramp_every,
-             switch_x, measure_from, measure_to, max_steps, body_mass, trace):
+             switch_x, measure_from, measure_to, max_steps, body_mass, trace, follow_from=-1,
+             at_strike=False):
     """The loop of protocol.md §3, written as the spec writes it.
 
     ``cmd`` is the commanded target per control step counted from the switch (its last value holds
@@ -93,6 +97,13 @@ def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp
     steps. With a schedule (speed control, which has no distance to reach) the trial's stop rule
     of objective.md also applies: a walker whose last STOP_WINDOW v_x average below STOP_SPEED has
     stopped (fall code 4), so that standing still or sitting is not counted as walking.
+
+    Two options of the transitions study (:mod:`reflexlib.transitions`; off by default, and then
+    nothing here differs): from ``follow_from`` control steps after the switch on (``>= 0``) the
+    target *is* the command, with no 0.005 m/s per 10 steps limiter; with ``at_strike`` the
+    parameters then follow a changed target only at a heel strike (a touch-down after at least
+    STRIKE_MIN_SWING steps of swing), stride-synchronised. The trace's ``target`` column holds
+    the speed the parameters were last evaluated at (without the options always the target).
     """
     qpos, qvel = sim[2], sim[3]
     ids = sim[8]
@@ -111,15 +122,33 @@ def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp
     every = 1
     if trace.shape[0] > 0:
         every = max(1, (max_steps + trace.shape[0] - 1) // trace.shape[0])
+    touch = sim[11][S_TOUCH:S_TOUCH + 2]
+    swing = np.zeros(2, np.int64)       # control steps each foot has been off the ground
+    v_p = start_target                  # the speed the parameters were last evaluated at
+    pending = False                     # a target change waiting for a heel strike
     while True:
         x = qpos[ids[ID_ROOTX_Q]]
         changed = False
+        strike = False
+        for s in range(2):
+            if touch[s]:
+                strike = strike or swing[s] >= STRIKE_MIN_SWING
+                swing[s] = 0
+            else:
+                swing[s] += 1
+        following = False
         if x > switch_x:
             if j_switch < 0:
                 j_switch = j
             if schedule_ends and j - j_switch >= cmd.shape[0]:
                 return 2, speed, cot, x, j, 0, rows
-            if j % ramp_every == 0:
+            following = follow_from >= 0 and j - j_switch >= follow_from
+            if following:
+                v_tar = cmd[min(j - j_switch, cmd.shape[0] - 1)]
+                if target != v_tar:
+                    target = v_tar
+                    changed = True
+            elif j % ramp_every == 0:
                 v_tar = cmd[min(j - j_switch, cmd.shape[0] - 1)]
                 if target < v_tar:
                     target = min(target + ramp_step, v_tar)
@@ -137,12 +166,17 @@ def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp
                 return 1, speed, cot, x, j, 0, rows
         else:
             energy = 0.0
-        if changed:
-            _modulate(W, target, clip, bounds, p)
+        if changed or pending:
+            if at_strike and following and not strike:
+                pending = True
+            else:
+                _modulate(W, target, clip, bounds, p)
+                v_p = target
+                pending = False
         rate, fall = control_step(sim, p, no_eps, False)
         energy += rate * CONTROL_DT
         if trace.shape[0] > 0 and j % every == 0 and rows < trace.shape[0]:
-            write_trace(sim, trace[rows], (j + 1) * CONTROL_DT, target, rate)
+            write_trace(sim, trace[rows], (j + 1) * CONTROL_DT, v_p, rate)
             rows += 1
         if fall != 0 or j > max_steps:
             return 0, speed, cot, qpos[ids[ID_ROOTX_Q]], j + 1, fall, rows
@@ -168,7 +202,7 @@ def _coefficients(modulator) -> tuple[np.ndarray, bool]:
 
 
 def _run(modulator, cmd: np.ndarray, schedule_ends: bool, setup: Setup, protocol: GaitProtocol,
-         trace_rows: int, reference=None):
+         trace_rows: int, reference=None, follow_from: int = -1, at_strike: bool = False):
     W, clip = _coefficients(modulator)
     ref = P.check_params(REFERENCE_VECTORS[setup.start] if reference is None else reference,
                          what="reference gait")
@@ -178,7 +212,7 @@ def _run(modulator, cmd: np.ndarray, schedule_ends: bool, setup: Setup, protocol
     out = run_gait(w.sim, ref, W, clip, P.BOUNDS, np.ascontiguousarray(cmd, dtype=np.float64),
                    schedule_ends, protocol.start_target, protocol.ramp_step, protocol.ramp_every,
                    protocol.switch_x, protocol.measure_from, protocol.measure_to,
-                   protocol.max_steps, w.body.mass, trace)
+                   protocol.max_steps, w.body.mass, trace, int(follow_from), bool(at_strike))
     status, speed, cot, x, steps, fall, rows = out
     df = pd.DataFrame(trace[:rows], columns=TRACE_COLUMNS) if trace_rows else None
     reason = "stopped" if fall == 4 else FALL_REASONS[int(fall)]
@@ -257,13 +291,19 @@ SPEED_CONTROL_B = Schedule(((8, 1.2), (8, 0.8), (8, 1.0), (8, 1.5), (8, 1.3)))
 
 def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, *,
                   setup: Setup | None = None, protocol: GaitProtocol | None = None,
-                  reference=None) -> GaitResult:
+                  reference=None, follow_from: int | None = None,
+                  at_strike: bool = False) -> GaitResult:
     """Walk a target schedule with ``modulator`` and return the result with its trace.
 
     The reference gait walks until ``protocol.switch_x``; the schedule's time starts there, its
     commanded speed passes through the same 0.005 m/s per 10 steps ramp as a generated gait, and
     the run ends when the schedule does (``steady`` = it did not fall). ``schedule`` is a
     :class:`Schedule` or the commanded speed per control step.
+
+    ``follow_from`` (control steps after the switch) and ``at_strike`` are the transitions
+    study's options of :func:`run_gait`: from that step on the target is the command itself (no
+    limiter), and with ``at_strike`` the parameters change only at heel strikes. Without them
+    nothing differs.
     """
     setup = Setup() if setup is None else setup
     protocol = GaitProtocol() if protocol is None else protocol
@@ -275,8 +315,17 @@ def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, 
     prot = GaitProtocol(protocol.start_target, protocol.ramp_step, protocol.ramp_every,
                         protocol.switch_x, protocol.measure_from, math.inf,
                         steps_to_switch + len(cmd))
+    if follow_from is None:
+        if at_strike:
+            raise ValueError("at_strike needs follow_from (the step from which the target follows "
+                             "the command)")
+        follow_from = -1
+    elif not 0 <= follow_from < len(cmd):
+        raise ValueError(f"follow_from must be a control step of the schedule (0 … {len(cmd) - 1}), "
+                         f"got {follow_from}")
     status, speed, cot, x, steps, reason, df = _run(modulator, cmd, True, setup, prot,
-                                                    prot.max_steps + 2, reference)
+                                                    prot.max_steps + 2, reference,
+                                                    follow_from, at_strike)
     return GaitResult(v_tar=float(cmd[-1]), steady=status == 2, speed=speed, cot=cot, distance=x,
                       steps=steps, fell_reason=reason, trace=df)
 

@@ -155,6 +155,7 @@ rule report:
         rules.nb_cot.output,
         rules.nb_circuits.output,
         rules.nb_robustness.output,
+        rules.nb_transitions.output,
     output:
         report=f"{R}/REPORT.md",
         manifest=f"{R}/manifest.json",

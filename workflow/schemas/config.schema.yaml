@@ -44,6 +44,53 @@ properties:
       snapshot_every: {type: number, exclusiveMinimum: 0, default: 0.25}
       video: {type: boolean, default: true}
       speed_control: {type: boolean, default: true}
+  transitions:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >
+      beyond the paper (notebook 07, reflexlib.transitions): from a steady gait at v1 change the
+      target to v2 at each rate with each way of applying P(v), from several start phases
+    properties:
+      A:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, minimum: 1}
+        default: [1]
+        description: A values of the figure condition's first-dataset modulators to study
+      pairs:
+        type: array
+        minItems: 1
+        items: {type: array, items: {$ref: "#/$defs/speed"}, minItems: 2, maxItems: 2}
+        default: [[0.8, 1.2], [1.0, 1.4], [0.8, 1.6]]
+        description: speed pairs [v1, v2] (m/s)
+      both_directions: {type: boolean, default: true, description: also walk each pair v2 → v1}
+      rates:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items:
+          oneOf:
+            - {type: number, exclusiveMinimum: 0}
+            - {const: step}
+        default: [0.05, 0.1, 0.2, 0.5, 1.0, step]
+        description: ramp rates of the target (m/s²); step = instantaneous
+      strategies:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [ramp, strike, filter, strike_filter]}
+        default: [ramp, strike, filter, strike_filter]
+      phases: {type: integer, minimum: 1, default: 5, description: start offsets within one stride}
+      filter_tau: {type: number, exclusiveMinimum: 0, default: 1.0, description: "s, first-order filter"}
+      lead: {type: number, exclusiveMinimum: 0, default: 15.0, description: s walked at v1 after the switch before the first start}
+      hold: {type: number, exclusiveMinimum: 0, default: 20.0, description: s to walk after the target reached v2 (success)}
+      tolerance: {type: number, exclusiveMinimum: 0, default: 0.05, description: m/s settling band around v2}
+      reach_tolerance: {type: number, exclusiveMinimum: 0, default: 0.01, description: m/s, the target reached v2}
+      baseline_measure: {type: number, exclusiveMinimum: 0, default: 30.0, description: s of steady strides per baseline}
+      band_margin: {type: number, minimum: 0, default: 0.01, description: m/s beyond the steady gait's stride speeds}
+      power_grid: {type: number, exclusiveMinimum: 0, default: 0.1, description: m/s between the steady-power baselines}
   gait_protocol:
     type: object
     additionalProperties: false
