@@ -385,13 +385,17 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def headline(summary: pd.DataFrame) -> pd.DataFrame:
-    """Per strategy: the fastest rate at which every transition (every phase) succeeds, the
-    fastest up to which every slower rate succeeds too, and at the former rate the slowest
-    settling time (max over transitions and phases)."""
+def headline(summary: pd.DataFrame, min_fraction: float = 1.0) -> pd.DataFrame:
+    """Per strategy: the fastest rate at which every transition succeeds (from at least
+    ``min_fraction`` of its start phases; 1 = from every one), the fastest up to which every
+    slower rate does too, at the former rate the settling time (median and max over transitions
+    and the phases that succeeded), and how many runs succeeded at each rate."""
+    if not 0 < min_fraction <= 1:
+        raise ValueError(f"min_fraction must be in (0, 1], got {min_fraction}")
     rows = []
     for strategy, d in summary.groupby("strategy", sort=False):
-        ok = d.groupby("rate_value").all_succeed.all().sort_index()
+        good_enough = d.succeeded >= min_fraction * d.phases - 1e-9
+        ok = good_enough.groupby(d.rate_value).all().sort_index()
         good = ok[ok].index
         fastest = float(good.max()) if len(good) else np.nan
         bad = ok[~ok].index
@@ -404,5 +408,9 @@ def headline(summary: pd.DataFrame) -> pd.DataFrame:
                          fastest_rate_all_slower=rate_label(fastest_mono) if not np.isnan(fastest_mono) else None,
                          settling_max_s=float(at.settling_max_s.max()) if len(at) else np.nan,
                          settling_median_s=float(at.settling_median_s.median()) if len(at) else np.nan,
-                         transitions=int(d.transition.nunique()), rates=int(len(ok))))
+                         min_fraction=float(min_fraction), transitions=int(d.transition.nunique()),
+                         rates=int(len(ok)),
+                         succeeded_by_rate=" ".join(
+                             f"{rate_label(r)}:{int(g.succeeded.sum())}/{int(g.phases.sum())}"
+                             for r, g in d.groupby("rate_value", sort=True))))
     return pd.DataFrame(rows)
