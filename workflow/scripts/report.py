@@ -105,22 +105,31 @@ s += ["## Fig 18 — robustness\n",
       "about as well as all 56.\n", fig("fig18_robustness", "Fig 18"),
       md(table("fig18_robustness.csv"), cols=["condition", "key", "mean", "std", "n", "v_min", "v_max", "steady_gaits"])]
 
-hl = table("transitions_headline.csv")
+hl_path = T / "transitions_headline.csv"
+hl = (pd.read_csv(hl_path, dtype={"fastest_rate": str, "fastest_rate_all_slower": str})
+      if hl_path.exists() else None)
 s += ["## Beyond the paper — how fast can the modulator change speed? (notebook 07)\n",
       "The paper ramps the target at 0.05 m/s² (about 20 s for 1 m/s); humans change speed by 1 m/s in "
       "under 2 s. From a steady gait at v1, the target goes to v2 at each rate, with each way of "
-      "applying P(v), from several start phases within a stride (`reflexlib.transitions`).\n"]
+      "applying P(v), from several start phases within a stride (`reflexlib.transitions`). Fastest "
+      "rate at which every transition succeeds, per strategy:\n"]
+
+
+def rate_text(r):
+    rate = r["fastest_rate"] if isinstance(r["fastest_rate"], str) else "none"
+    if rate == "none":
+        return rate
+    return (f"{rate}{'' if rate == 'step' else ' m/s²'} (settling there {fmt(r['settling_median_s'], 1)} s "
+            f"median, {fmt(r['settling_max_s'], 1)} s max)")
+
+
 if hl is not None and not hl.empty:
-    for _, r in hl.iterrows():
-        rate = r["fastest_rate"] if isinstance(r["fastest_rate"], str) else "none"
-        how = ("from every start phase" if r["min_fraction"] >= 1
-               else f"from at least {r['min_fraction']:.0%} of the start phases")
-        s.append(f"- {r['strategy']}{'' if len(hl.A.unique()) == 1 else f' (A = {r.A:g})'}: fastest rate "
-                 f"at which every transition succeeds {how}: {rate}"
-                 f"{' m/s²' if rate not in ('none', 'step') else ''}"
-                 + (f"; settling there {fmt(r['settling_median_s'], 1)} s median, "
-                    f"{fmt(r['settling_max_s'], 1)} s max" if rate != "none" else "")
-                 + f". Runs that succeed per rate: {r['succeeded_by_rate']}")
+    for (a, strategy), d in hl.groupby(["A", "strategy"], sort=False):
+        parts = [("from every start phase" if r["min_fraction"] >= 1 else
+                  f"from at least {r['min_fraction']:.0%} of them") + ": " + rate_text(r)
+                 for _, r in d.sort_values("min_fraction", ascending=False).iterrows()]
+        s.append(f"- {strategy}{'' if hl.A.nunique() == 1 else f' (A = {a:g})'}: " + "; ".join(parts)
+                 + f". Runs that succeed per rate: {d['succeeded_by_rate'].iloc[0]}")
     s.append("")
 s += [fig("transitions_success", "transitions: success"), fig("transitions_settling", "transitions: settling"),
       md(hl, cols=["A", "strategy", "min_fraction", "fastest_rate", "fastest_rate_all_slower",
