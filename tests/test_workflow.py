@@ -96,7 +96,7 @@ def test_smoke_run_end_to_end(tmp_path):
     for f in ("fig04_modulator", "fig05_pwls_toy", "fig06_dataset", "figS1_convergence",
               "fig07_snapshots", "fig08_gait_cycle", "fig09_speed_control", "fig10_cot",
               "fig11_substitution", "fig14_circuits", "fig15_muscle_energy", "fig16_activation",
-              "fig17_hfl_swing", "fig18_robustness"):
+              "fig17_hfl_swing", "fig18_robustness", "transitions_success", "transitions_settling"):
         assert f in figures, f
         assert (out / "figures" / f"{f}.png").stat().st_size > 5000
         assert (out / "figures" / f"{f}.pdf").exists()
