@@ -353,9 +353,7 @@ def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, 
         raise ValueError("schedule must give at least one commanded speed")
     # enough steps to walk to switch_x at a slow pace, then the whole schedule
     steps_to_switch = int(protocol.switch_x / (0.3 * CONTROL_DT))
-    prot = GaitProtocol(protocol.start_target, protocol.ramp_step, protocol.ramp_every,
-                        protocol.switch_x, protocol.measure_from, math.inf,
-                        steps_to_switch + len(cmd))
+    prot = replace(protocol, measure_to=math.inf, max_steps=steps_to_switch + len(cmd))
     if follow_from is None:
         if at_strike:
             raise ValueError("at_strike needs follow_from (the step from which the target follows "
@@ -366,7 +364,7 @@ def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, 
                          f"got {follow_from}")
     status, speed, cot, x, steps, reason, df = _run(modulator, cmd, True, setup, prot,
                                                     prot.max_steps + 2, reference,
-                                                    follow_from, at_strike)
+                                                    follow_from=follow_from, at_strike=at_strike)
     return GaitResult(v_tar=float(cmd[-1]), steady=status == 2, speed=speed, cot=cot, distance=x,
                       steps=steps, fell_reason=reason, trace=df)
 
