@@ -11,12 +11,11 @@ from pathlib import Path as _Path
 __version__ = "0.1.0"
 
 
-def _numba_cache_dir() -> str:
-    """A numba cache directory keyed by the package's source.
+def _source_hash() -> str:
+    """A hash of the source of every module that holds compiled (numba) code.
 
-    numba invalidates a cached function when its own file changes, not when a compiled function
-    it calls (in another module) does; keying the whole cache by a hash of every module avoids
-    running stale machine code after an edit. Set NUMBA_CACHE_DIR to choose another place.
+    It keys the numba cache and, with MuJoCo's version, the gait cache
+    (:mod:`reflexlib.fingerprint`).
     """
     h = _hashlib.sha256()
     for f in sorted(_Path(__file__).parent.glob("*.py")):
@@ -24,8 +23,18 @@ def _numba_cache_dir() -> str:
         if b"njit" in src:          # only the modules that hold compiled code
             h.update(f.name.encode())
             h.update(src)
+    return h.hexdigest()[:16]
+
+
+def _numba_cache_dir() -> str:
+    """A numba cache directory keyed by the package's source.
+
+    numba invalidates a cached function when its own file changes, not when a compiled function
+    it calls (in another module) does; keying the whole cache by a hash of every module avoids
+    running stale machine code after an edit. Set NUMBA_CACHE_DIR to choose another place.
+    """
     base = _os.environ.get("XDG_CACHE_HOME") or _os.path.join(_os.path.expanduser("~"), ".cache")
-    return _os.path.join(base, "reflexlib", "numba-" + h.hexdigest()[:16])
+    return _os.path.join(base, "reflexlib", "numba-" + _source_hash())
 
 
 if "NUMBA_CACHE_DIR" not in _os.environ:

@@ -27,18 +27,26 @@ columns of :data:`DATASET_COLUMNS`:
 Trials of a generation run in worker processes; each trial's noise seed derives from (seed,
 target, generation, index), so the dataset does not depend on the number of workers. After every
 generation the chain writes a checkpoint (optimizer state with its own random generator, the
-current target's samples) atomically; finished targets are Parquet parts. A chain
-killed at any moment resumes from its last checkpoint and ends with the same dataset.
+current target's samples) atomically; finished targets are Parquet parts, whose hashes the
+checkpoint records. A chain killed at any moment resumes from its last checkpoint and ends with the
+same dataset; a finished chain run again writes its dataset and convergence log again, identical.
+Before any work a resumed chain checks its checkpoint (settings, format, the physics fingerprint
+of :mod:`reflexlib.fingerprint`) and every finished part, and one process at a time writes a chain
+folder (:func:`chain_lock`).
 """
 from __future__ import annotations
 
 import copy
+import fcntl
+import hashlib
 import json
 import math
 import os
 import pickle
+import socket
 import sys
 import time
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -47,19 +55,19 @@ import numpy as np
 import pandas as pd
 
 from . import params as P
+from .fingerprint import code_versions, fingerprint_difference, physics_fingerprint
 from .parallel import process_pool
 from .trial import Setup, evaluate
 
 __all__ = ["ChainSettings", "run_chain", "chain_targets", "carry_over", "sampling_covariance",
-           "DATASET_COLUMNS", "CheckpointMismatch", "read_dataset", "new_strategy"]
+           "DATASET_COLUMNS", "ChainError", "CheckpointMismatch", "ChainDamaged", "ChainLocked",
+           "read_dataset", "new_strategy", "chain_lock", "load_checkpoint", "verify_parts",
+           "finish_target", "finish_chain"]
 
 DATASET_COLUMNS = (list(P.NAMES) + ["speed", "cot", "cost", "distance", "target", "generation",
                                     "index", "seed", "chain", "condition"])
-CHECKPOINT_VERSION = 2
-
-
-class CheckpointMismatch(RuntimeError):
-    """A checkpoint written with other settings than the current run's."""
+#: 3: the checkpoint records its parts' hashes and the physics fingerprint of the code.
+CHECKPOINT_VERSION = 3
 
 
 def chain_targets(direction: str, *, up=(1.3, 2.0), down=(1.2, 0.4), step=0.1) -> tuple:
@@ -204,87 +212,220 @@ class _Progress:
 
 
 def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
-              progress_every: int = 1, stream=sys.stderr) -> pd.DataFrame:
-    """Run (or resume) one chain into directory ``out``; returns its dataset.
+              progress_every: int = 1, stream=sys.stderr, wait: bool = False) -> pd.DataFrame:
+    """Run (or resume, or finish again) one chain into directory ``out``; returns its dataset.
 
     ``out`` receives ``checkpoint.pkl`` (every generation), ``parts/*.parquet`` (finished
     targets), ``convergence.csv`` (best and mean f, walking fraction, σ and wall seconds per
-    generation) and,
-    at the end, ``dataset.parquet``. An existing checkpoint with other settings is refused with
-    :class:`CheckpointMismatch`.
+    generation) and, at the end, ``dataset.parquet``. Run again on a finished chain, it writes
+    ``convergence.csv`` and ``dataset.parquet`` again from the checkpoint and the parts (identical
+    files, nothing computed). One process writes a chain at a time (:func:`chain_lock`; with
+    ``wait`` a second one waits instead of being refused). Before any work an existing checkpoint
+    is checked (:func:`load_checkpoint`, :func:`verify_parts`): other settings or other physics
+    raise :class:`CheckpointMismatch`, a damaged checkpoint or part :class:`ChainDamaged`.
     """
     out = Path(out)
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    workers = int(workers)
+    ident = settings.identity()
+    fingerprint = physics_fingerprint(settings.setup)       # once per call, before any file
     (out / "parts").mkdir(parents=True, exist_ok=True)
     ck = out / "checkpoint.pkl"
-    ident = settings.identity()
-    workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
+    with chain_lock(out, wait=wait, stream=stream):
+        if ck.exists():
+            state = load_checkpoint(ck, ident, fingerprint, stream=stream)
+            verify_parts(out, settings, state)
+            if state["complete"]:
+                print(f"chain already complete: writing its dataset again from {out / 'parts'}",
+                      file=stream, flush=True)
+            else:
+                print(f"resumed at target {state['k']} ({settings.targets[state['k']]:.3f} m/s), "
+                      f"generation {state['gen']}", file=stream, flush=True)
+        else:
+            es = new_strategy(settings.setup.start_mean, settings, _es_seed(settings, 0))
+            state = dict(version=CHECKPOINT_VERSION, settings=ident, k=0, gen=0, es=es,
+                         rows=[], convergence=[], complete=False, elapsed=0.0, parts={},
+                         fingerprint=fingerprint, versions=code_versions())
+        (out / "settings.json").write_text(json.dumps(ident, indent=1))
 
-    if ck.exists():
+        G, lam = settings.generations, settings.popsize
+        done = (state["k"] * G + state["gen"]) * lam
+        prog = _Progress(settings.trials, done, stream, progress_every)
+        pool = None
+        if workers > 1 and not state["complete"]:
+            pool = process_pool(workers)
+        try:
+            while not state["complete"]:
+                k, target, es = state["k"], settings.targets[state["k"]], state["es"]
+                while state["gen"] < G:
+                    t0 = time.time()
+                    gen = state["gen"]
+                    X = es.ask()
+                    jobs = [(np.asarray(x), target, settings.setup, _noise_seed(settings.seed, target, gen, i))
+                            for i, x in enumerate(X)]
+                    res = list(pool.map(_trial, jobs, chunksize=max(1, lam // (4 * workers)))) if pool \
+                        else [_trial(j) for j in jobs]
+                    f = [r[3] for r in res]
+                    es.tell(X, f)
+                    walked = [r[0] for r in res]
+                    for i, (x, r) in enumerate(zip(X, res)):
+                        if r[0]:
+                            state["rows"].append(list(map(float, x)) + [r[1], r[2], r[3], r[4], target, gen, i,
+                                                                         settings.seed, settings.chain,
+                                                                         settings.setup.name])
+                    state["convergence"].append(dict(target=target, generation=gen, best_f=float(np.min(f)),
+                                                     mean_f=float(np.mean(f)), walking=float(np.mean(walked)),
+                                                     sigma=float(es.sigma), seconds=time.time() - t0))
+                    state["gen"] = gen + 1
+                    state["elapsed"] += time.time() - t0
+                    done += lam
+                    _checkpoint(out, ck, state)
+                    prog.line(done, target, gen, G, f, walked)
+                finish_target(out, settings, state)
+                _checkpoint(out, ck, state)
+        finally:
+            if pool is not None:
+                pool.shutdown(cancel_futures=True)
+        return finish_chain(out, settings, state)
+
+
+class ChainError(RuntimeError):
+    """A chain folder that cannot be used as it is; the message names the file and what to do."""
+
+
+class CheckpointMismatch(ChainError):
+    """A checkpoint written with other settings or by code with other physics than this run's."""
+
+
+class ChainDamaged(ChainError):
+    """A checkpoint or a finished part that cannot be read or is not what was written."""
+
+
+class ChainLocked(ChainError):
+    """Another process is writing the chain folder."""
+
+
+_START_OVER = "delete the chain folder {out} to start the chain over"
+
+
+def load_checkpoint(ck: Path, ident: dict, fingerprint: dict, *, stream=sys.stderr) -> dict:
+    """The state in checkpoint ``ck``, checked against this run's settings and physics.
+
+    A file that does not unpickle into a checkpoint raises :class:`ChainDamaged`; another format
+    version, other settings, or (for an unfinished chain) another physics fingerprint
+    (:func:`reflexlib.fingerprint.physics_fingerprint`) raise :class:`CheckpointMismatch`. A
+    finished chain whose fingerprint differs is only noted on ``stream``: its dataset is complete
+    and computed by one code, and finishing it computes nothing.
+    """
+    start_over = _START_OVER.format(out=ck.parent)
+    try:
         with open(ck, "rb") as fh:
             state = pickle.load(fh)
-        if state.get("version") != CHECKPOINT_VERSION or state["settings"] != ident:
-            old = state.get("settings", {})
-            diff = sorted(k for k in set(old) | set(ident) if old.get(k) != ident.get(k))
+        if not isinstance(state, dict):
+            raise TypeError(f"holds a {type(state).__name__}, not a checkpoint")
+    except Exception as e:     # noqa: BLE001  (truncated, corrupt or not a pickle at all)
+        raise ChainDamaged(f"{ck} cannot be read ({type(e).__name__}: {e}); it may have been "
+                           f"truncated or overwritten. Restore it from a copy, or {start_over}") from None
+    if state.get("version") != CHECKPOINT_VERSION:
+        raise CheckpointMismatch(
+            f"{ck} has checkpoint format {state.get('version')!r}, this code reads "
+            f"{CHECKPOINT_VERSION}: resume it with the code that wrote it, or {start_over}")
+    if state["settings"] != ident:
+        old = state["settings"]
+        diff = sorted(k for k in set(old) | set(ident) if old.get(k) != ident.get(k))
+        raise CheckpointMismatch(
+            f"{ck} was written with other settings (differing: {', '.join(diff)}); "
+            f"use another output directory, or {start_over}")
+    diff = fingerprint_difference(state["fingerprint"], fingerprint)
+    if diff:
+        then, now = state.get("versions", {}), code_versions()
+        moved = [f"{k} {then.get(k)} -> {now.get(k)}" for k in now if then.get(k) != now.get(k)]
+        what = (f"{ck}: this code computes other physics than the code that wrote the chain "
+                f"({'; '.join(diff)}; versions: {', '.join(moved) or 'the same'})")
+        if not state["complete"]:
             raise CheckpointMismatch(
-                f"{ck} was written with other settings (differing: {', '.join(diff) or 'version'}); "
-                "use another output directory or delete it to start over")
-    else:
-        es = new_strategy(settings.setup.start_mean, settings, _es_seed(settings, 0))
-        state = dict(version=CHECKPOINT_VERSION, settings=ident, k=0, gen=0, es=es,
-                     rows=[], convergence=[], complete=False,
-                     elapsed=0.0)
-    (out / "settings.json").write_text(json.dumps(ident, indent=1))
+                f"{what}. A chain must not mix two physics: check out the code that wrote it "
+                f"(commit {then.get('commit')}, with the same packages), or {start_over}")
+        print(f"note: {what}; the chain is complete, so its dataset is written again as it was",
+              file=stream, flush=True)
+    return state
 
-    G, lam = settings.generations, settings.popsize
-    done = (state["k"] * G + state["gen"]) * lam
-    prog = _Progress(settings.trials, done, stream, progress_every)
-    pool = None
-    if workers > 1 and not state["complete"]:
-        pool = process_pool(workers)
-    try:
-        while not state["complete"]:
-            k, target, es = state["k"], settings.targets[state["k"]], state["es"]
-            while state["gen"] < G:
-                t0 = time.time()
-                gen = state["gen"]
-                X = es.ask()
-                jobs = [(np.asarray(x), target, settings.setup, _noise_seed(settings.seed, target, gen, i))
-                        for i, x in enumerate(X)]
-                res = list(pool.map(_trial, jobs, chunksize=max(1, lam // (4 * workers)))) if pool \
-                    else [_trial(j) for j in jobs]
-                f = [r[3] for r in res]
-                es.tell(X, f)
-                walked = [r[0] for r in res]
-                for i, (x, r) in enumerate(zip(X, res)):
-                    if r[0]:
-                        state["rows"].append(list(map(float, x)) + [r[1], r[2], r[3], r[4], target, gen, i,
-                                                                     settings.seed, settings.chain,
-                                                                     settings.setup.name])
-                state["convergence"].append(dict(target=target, generation=gen, best_f=float(np.min(f)),
-                                                 mean_f=float(np.mean(f)), walking=float(np.mean(walked)),
-                                                 sigma=float(es.sigma), seconds=time.time() - t0))
-                state["gen"] = gen + 1
-                state["elapsed"] += time.time() - t0
-                done += lam
-                _checkpoint(out, ck, state)
-                prog.line(done, target, gen, G, f, walked)
-            # the target is finished: its part first, then a checkpoint pointing past it
-            part = _part_path(out, k, target)
-            _write_atomic(part, lambda p: _frame(state["rows"]).to_parquet(p, index=False))
-            if k + 1 < len(settings.targets):
-                state.update(k=k + 1, gen=0, rows=[], es=carry_over(es, settings, _es_seed(settings, k + 1)))
-            else:
-                state.update(complete=True, rows=[])
-            _checkpoint(out, ck, state)
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
+
+def verify_parts(out: Path, settings: ChainSettings, state: dict) -> None:
+    """Check every finished target's part against the size and hash the checkpoint recorded.
+
+    Raises :class:`ChainDamaged` naming each missing or changed part: the checkpoint keeps only the
+    current target's samples, so a lost part can be restored from a copy but not recomputed.
+    """
+    finished = len(settings.targets) if state["complete"] else state["k"]
+    bad = []
+    for k in range(finished):
+        p = _part_path(out, k, settings.targets[k])
+        rec = state["parts"].get(k)
+        if not p.exists():
+            bad.append(f"{p.name} is missing")
+        elif rec is None or _file_digest(p) != rec["sha256"]:
+            bad.append(f"{p.name} is not the file that was written (size {p.stat().st_size} bytes, "
+                       f"written {rec['bytes'] if rec else '?'})")
+    if bad:
+        raise ChainDamaged(
+            f"{out}: {len(bad)} finished part(s) damaged: {'; '.join(bad)}. The checkpoint keeps only "
+            f"the current target's samples, so they cannot be computed again from it: restore the "
+            f"part(s) from a copy, or {_START_OVER.format(out=out)}")
+
+
+def finish_target(out: Path, settings: ChainSettings, state: dict) -> None:
+    """Write the finished target's part, record its hash, move the state to the next target."""
+    k = state["k"]
+    part = _part_path(out, k, settings.targets[k])
+    _write_atomic(part, lambda p: _frame(state["rows"]).to_parquet(p, index=False))
+    state["parts"][k] = {"sha256": _file_digest(part), "bytes": part.stat().st_size}
+    if k + 1 < len(settings.targets):
+        state.update(k=k + 1, gen=0, rows=[],
+                     es=carry_over(state["es"], settings, _es_seed(settings, k + 1)))
+    else:
+        state.update(complete=True, rows=[])
+
+
+def finish_chain(out: Path, settings: ChainSettings, state: dict) -> pd.DataFrame:
+    """The products of a complete chain, written (again) from its state and parts:
+    ``convergence.csv`` and ``dataset.parquet``."""
+    _write_convergence(out, state)
     parts = [_part_path(out, k, t) for k, t in enumerate(settings.targets)]
     ds = pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
     _write_atomic(out / "dataset.parquet", lambda p: ds.to_parquet(p, index=False))
     return ds
+
+
+@contextmanager
+def chain_lock(out: Path, *, wait: bool = False, stream=sys.stderr):
+    """One writer per chain folder: an exclusive ``fcntl`` lock on ``out/lock``.
+
+    The lock file names its holder (pid, host, start time). A second writer is refused with
+    :class:`ChainLocked` naming the holder, or with ``wait`` waits for it. The lock goes with the
+    process (a killed writer holds nothing), and POSIX locks also hold between hosts on NFS.
+    """
+    path = Path(out) / "lock"
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = path.read_text().strip() or "another process"
+            if not wait:
+                raise ChainLocked(
+                    f"{out} is being written by {holder}; one writer per chain: wait for it to end "
+                    f"(or end it), then run again") from None
+            print(f"waiting for {holder} to finish writing {out}", file=stream, flush=True)
+            fcntl.lockf(fd, fcntl.LOCK_EX)
+        os.ftruncate(fd, 0)
+        os.write(fd, f"pid {os.getpid()} on {socket.gethostname()} since "
+                     f"{time.strftime('%Y-%m-%d %H:%M:%S')}\n".encode())
+        yield
+    finally:
+        os.close(fd)                # releases the lock
 
 
 def _es_seed(settings: ChainSettings, k: int) -> int:
@@ -294,5 +435,17 @@ def _es_seed(settings: ChainSettings, k: int) -> int:
 
 def _checkpoint(out: Path, ck: Path, state: dict) -> None:
     _write_atomic(ck, lambda p: p.write_bytes(pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)))
+    _write_convergence(out, state)
+
+
+def _write_convergence(out: Path, state: dict) -> None:
     conv = pd.DataFrame(state["convergence"])
     _write_atomic(out / "convergence.csv", lambda p: conv.to_csv(p, index=False))
+
+
+def _file_digest(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
