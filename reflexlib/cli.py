@@ -6,13 +6,56 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import re
 import sys
 import time
+
+#: The speeds the paper's chains target (protocol.md §1); a walk outside them gets a note.
+PUBLISHED_SPAN = (0.4, 2.0)
 
 
 def _setup(args):
     from .trial import Setup
-    return Setup.named(args.setup)
+    setup = Setup.named(args.setup)
+    if getattr(args, "steps", None) is not None:
+        setup = setup.replace(T=args.steps)
+    return setup
+
+
+def _number(kind, minimum, strict, unit=""):
+    """An argparse type: a finite ``kind`` >= ``minimum`` (> with ``strict``), else a usage error."""
+    def parse(text):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a{'n integer' if kind is int else ' number'}")
+        if not math.isfinite(v) or v < minimum or (strict and v == minimum):
+            raise argparse.ArgumentTypeError(
+                f"must be a finite number {'>' if strict else '>='} {minimum:g}{unit}, got {text}")
+        return v
+    return parse
+
+
+_speed = _number(float, 0, True, " m/s")          # a gait's target
+_cost_speed = _number(float, 0, False, " m/s")    # v_tar of a trial's cost
+_count = _number(int, 1, False)
+
+
+def _parameter_csv(path):
+    """The 56 values of a parameter CSV (parameter,value); a modulator CSV is refused."""
+    from . import params as P
+    from .pwls import _check_names, read_parameter_table
+    table = read_parameter_table(path)
+    cols = [str(c) for c in table.columns]
+    if cols and all(re.fullmatch(r"w\d+", c) for c in cols):
+        raise ValueError(f"{path} is a modulator CSV (columns {', '.join(cols)}), not one parameter "
+                         "set: walk a modulator with `reflexlib gait --modulator FILE --speed V`")
+    if len(cols) != 1:
+        raise ValueError(f"{path}: a parameter CSV has two columns (parameter,value), this one has "
+                         f"{len(cols)} value columns: {', '.join(cols)}")
+    _check_names([str(n) for n in table.index], f"{path}")
+    return table.iloc[:, 0].loc[list(P.NAMES)].to_numpy()
 
 
 def cmd_walk(args) -> int:
@@ -21,14 +64,13 @@ def cmd_walk(args) -> int:
     from .trial import evaluate
     vectors = {"reference": P.REFERENCE_GAIT, "start": P.START_MEAN,
                "short_body": P.SHORT_BODY_GAIT, "double_delay": P.DOUBLE_DELAY_GAIT}
-    if args.params in vectors:
-        x = vectors[args.params]
-    else:
-        import pandas as pd
-        x = pd.read_csv(args.params).set_index("parameter").loc[list(P.NAMES)].iloc[:, 0].to_numpy()
+    x = vectors[args.params] if args.params in vectors else _parameter_csv(args.params)
     setup = _setup(args)
-    if args.steps:
-        setup = setup.replace(T=args.steps)
+    lo, hi = PUBLISHED_SPAN
+    if not lo <= args.speed <= hi:
+        print(f"note: --speed {args.speed:g} m/s is outside the paper's {lo}-{hi} m/s; it only sets "
+              "the target v_tar of the cost f: the gait is the parameter set's own",
+              file=sys.stderr)
     t = time.perf_counter()
     r = evaluate(np.asarray(x, float), args.speed, setup=setup, noise_seed=args.noise_seed)
     dt = time.perf_counter() - t
@@ -49,9 +91,7 @@ def cmd_bench(args) -> int:
 def cmd_chain(args) -> int:
     from .search import ChainSettings, chain_targets, run_chain
     setup = _setup(args)
-    if args.steps:
-        setup = setup.replace(T=args.steps)
-    targets = tuple(args.targets) if args.targets else chain_targets(args.direction)
+    targets = tuple(args.targets) if args.targets is not None else chain_targets(args.direction)
     s = ChainSettings(targets=targets, generations=args.generations, popsize=args.popsize,
                       mu=args.mu, sigma0=args.sigma0, seed=args.seed,
                       chain=args.direction if not args.targets else "custom", setup=setup)
@@ -59,7 +99,8 @@ def cmd_chain(args) -> int:
           f"λ={s.popsize}, μ={s.mu}, {s.trials} trials, {args.workers or 'all'} workers -> {args.out}",
           file=sys.stderr, flush=True)
     t = time.time()
-    ds = run_chain(s, args.out, workers=args.workers, progress_every=args.progress_every)
+    ds = run_chain(s, args.out, workers=args.workers, progress_every=args.progress_every,
+                   wait=args.wait)
     print(f"{len(ds)} walking samples in {time.time() - t:.0f} s -> {args.out}/dataset.parquet")
     return 0
 
@@ -67,7 +108,8 @@ def cmd_chain(args) -> int:
 def cmd_gait(args) -> int:
     from .gait import generated_gait
     from .pwls import Modulator
-    mod = Modulator.read_csv(args.modulator)
+    mod = Modulator.read_csv(args.modulator, degree=args.degree)
+    print(f"{args.modulator}: a degree-{mod.degree} modulator", file=sys.stderr)
     for v in args.speed:
         t = time.perf_counter()
         g = generated_gait(mod, v, setup=_setup(args))
@@ -87,6 +129,13 @@ def cmd_view(args) -> int:
     return view_main(args)
 
 
+def _library_error(e: Exception) -> bool:
+    """Bad input or a chain folder that cannot be used: said in one line, exit status 2."""
+    search = sys.modules.get("reflexlib.search")       # loaded by the commands that use it
+    chain_error = (search.ChainError,) if search is not None else ()
+    return isinstance(e, (ValueError, OSError, KeyError) + chain_error)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="reflexlib", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -97,11 +146,12 @@ def main(argv=None) -> int:
         return p
 
     p = with_setup(sub.add_parser("walk", help="one evaluation trial"))
-    p.add_argument("--speed", type=float, default=1.25, help="target speed v_tar (m/s)")
+    p.add_argument("--speed", type=_cost_speed, default=1.25,
+                   help="target speed v_tar (m/s) of the cost f; it does not change the gait")
     p.add_argument("--params", default="reference",
                    help="reference | start | short_body | double_delay | a CSV (parameter,value)")
     p.add_argument("--noise-seed", type=int, default=None, help="turn the optimisation noise on")
-    p.add_argument("--steps", type=int, default=None, help="trial length T in control steps")
+    p.add_argument("--steps", type=_count, default=None, help="trial length T in control steps")
     p.set_defaults(func=cmd_walk)
 
     p = sub.add_parser("bench", help="physics floor vs full trial, and trials/s with workers")
@@ -113,21 +163,25 @@ def main(argv=None) -> int:
 
     p = with_setup(sub.add_parser("chain", help="one CMA-ES speed chain (resumable)"))
     p.add_argument("--direction", choices=["up", "down"], default="up")
-    p.add_argument("--targets", type=float, nargs="*", help="custom target list instead")
+    p.add_argument("--targets", type=_cost_speed, nargs="+", help="custom target list instead (m/s)")
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--generations", type=int, default=300)
-    p.add_argument("--popsize", type=int, default=20)
-    p.add_argument("--mu", type=int, default=10)
-    p.add_argument("--sigma0", type=float, default=0.1)
-    p.add_argument("--workers", type=int, default=None)
-    p.add_argument("--steps", type=int, default=None, help="trial length T in control steps")
-    p.add_argument("--progress-every", type=int, default=1)
+    p.add_argument("--generations", type=_count, default=300)
+    p.add_argument("--popsize", type=_number(int, 2, False), default=20)
+    p.add_argument("--mu", type=_count, default=10)
+    p.add_argument("--sigma0", type=_number(float, 0, True), default=0.1)
+    p.add_argument("--workers", type=_count, default=None, help="worker processes (default: all CPUs)")
+    p.add_argument("--steps", type=_count, default=None, help="trial length T in control steps")
+    p.add_argument("--progress-every", type=_count, default=1)
+    p.add_argument("--wait", action="store_true",
+                   help="wait for another process writing --out to end instead of stopping")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_chain)
 
     p = with_setup(sub.add_parser("gait", help="generated gaits of a modulator CSV"))
     p.add_argument("--modulator", required=True)
-    p.add_argument("--speed", type=float, nargs="+", default=[1.0])
+    p.add_argument("--speed", type=_speed, nargs="+", default=[1.0], help="target speeds v_tar (m/s)")
+    p.add_argument("--degree", type=_number(int, 0, False), default=None,
+                   help="refuse a modulator of another degree (e.g. a table cut short)")
     p.set_defaults(func=cmd_gait)
 
     p = sub.add_parser("model", help="print the MJCF of a body")
@@ -136,12 +190,20 @@ def main(argv=None) -> int:
 
     p = with_setup(sub.add_parser("view", help="interactive viewer with speed control"))
     p.add_argument("--modulator", default=None, help="modulator CSV (default: reference gait only)")
-    p.add_argument("--speed", type=float, default=1.25)
+    p.add_argument("--speed", type=_speed, default=1.25)
     p.set_defaults(func=cmd_view)
 
     args = ap.parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, FileNotFoundError, KeyError) as e:
-        print(f"reflexlib {args.command}: error: {e}", file=sys.stderr)
+    except Exception as e:          # noqa: BLE001  (a library error is one line; a bug is not)
+        if not _library_error(e):
+            raise
+        msg = " ".join(str(e).split()) if not isinstance(e, KeyError) else f"unknown key {e}"
+        print(f"reflexlib {args.command}: error: {msg}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"reflexlib {args.command}: interrupted"
+              + ("; the checkpoint keeps every finished generation: run the same command to resume"
+                 if args.command == "chain" else ""), file=sys.stderr)
+        return 130

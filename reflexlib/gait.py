@@ -13,8 +13,9 @@ import hashlib
 import json
 import math
 import os
+import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,7 @@ from numba import njit
 from . import params as P
 from .parallel import process_pool
 from .energy import GRAVITY
+from .fingerprint import physics_fingerprint, source_hash
 from .sim import (CONTROL_DT, FALL_REASONS, ID_ROOTX_Q, ID_ROOTX_V, N_TRACE, TRACE_COLUMNS,
                   control_step, write_trace)
 from .trial import REFERENCE_VECTORS, Setup, walker_for
@@ -286,11 +288,37 @@ def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, 
 SWEEP_COLUMNS = ["variant", "target", "steady", "speed", "cot", "distance", "steps", "fell_reason"]
 
 
-def _gait_key(W: np.ndarray, clip: bool, v: float, setup: Setup, protocol: GaitProtocol) -> str:
+def _code_key(setup: Setup) -> str:
+    """What a cached gait depends on besides its inputs: the compiled modules' source (the numba
+    cache's key), MuJoCo's version, the reference gait's bits and the physics fingerprint of the
+    setup (which also moves with the model and the parameters' modules)."""
+    import mujoco
+    ref = np.ascontiguousarray(REFERENCE_VECTORS[setup.start], dtype=np.float64)
+    return json.dumps([source_hash(), mujoco.__version__, ref.tobytes().hex(),
+                       physics_fingerprint(setup)], sort_keys=True)
+
+
+def _gait_key(W: np.ndarray, clip: bool, v: float, setup: Setup, protocol: GaitProtocol,
+              code: str) -> str:
+    """The cache key of one gait: coefficients, clip, target bits, setup, every protocol field
+    (``asdict``, so a new field joins it) and ``code`` (:func:`_code_key`)."""
     h = hashlib.sha256(np.ascontiguousarray(W, dtype=np.float64).tobytes())
-    h.update(json.dumps([clip, float(v).hex(), setup.to_dict(), protocol.__dict__], sort_keys=True,
-                        default=str).encode())
+    h.update(json.dumps([clip, float(v).hex(), setup.to_dict(), asdict(protocol), code],
+                        sort_keys=True, default=str).encode())
     return h.hexdigest()[:32]
+
+
+def _cached(f: Path) -> dict | None:
+    """A cache entry's result, or None (with a warning naming the file) when it is unreadable."""
+    try:
+        res = json.loads(f.read_text())
+        if not isinstance(res, dict) or set(res) != set(SWEEP_COLUMNS[2:]):
+            raise ValueError(f"keys {sorted(res) if isinstance(res, dict) else type(res).__name__}")
+        return res
+    except (OSError, ValueError) as e:
+        warnings.warn(f"gait cache entry {f} is unreadable ({e}); computing that gait again",
+                      stacklevel=3)
+        return None
 
 
 def _sweep_one(job):
@@ -314,7 +342,8 @@ def gait_sweep(modulators: dict, targets, *, setup: Setup | None = None,
 
     ``modulators`` maps a variant name to a modulator. Gaits run in ``workers`` processes; with
     ``cache_dir`` every finished gait is stored there (one small JSON file, keyed by the
-    coefficients, target, setup and protocol), so a rerun only computes what is missing.
+    coefficients, target, setup, protocol and the code: :func:`_code_key`), so a rerun only
+    computes what is missing; an unreadable entry is computed again with a warning naming it.
     ``progress(done, total)`` is called as gaits finish.
     """
     setup = Setup() if setup is None else setup
@@ -323,15 +352,16 @@ def gait_sweep(modulators: dict, targets, *, setup: Setup | None = None,
     cache = Path(cache_dir) if cache_dir is not None else None
     if cache is not None:
         cache.mkdir(parents=True, exist_ok=True)
+    code = _code_key(setup) if cache is not None else ""
     rows, todo = {}, []
     for name, mod in modulators.items():
         W, clip = _coefficients(mod)
         df = pd.DataFrame(W, index=list(P.NAMES), columns=[f"w{k}" for k in range(W.shape[1])])
         for v in targets:
-            key = _gait_key(W, clip, v, setup, protocol)
-            f = cache / f"{key}.json" if cache is not None else None
-            if f is not None and f.exists():
-                rows[(name, v)] = json.loads(f.read_text())
+            f = cache / f"{_gait_key(W, clip, v, setup, protocol, code)}.json" if cache is not None else None
+            res = _cached(f) if f is not None and f.exists() else None
+            if res is not None:
+                rows[(name, v)] = res
             else:
                 todo.append(((name, v), f, (df, clip, v, setup, protocol)))
     total, done = len(rows) + len(todo), len(rows)

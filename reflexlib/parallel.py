@@ -42,6 +42,9 @@ def _watch(owner: int, period: float) -> None:
 
 
 def _init_worker(owner: int, period: float) -> None:
+    # Ctrl-C reaches the whole process group: the owner stops the pool and says so in one line;
+    # a worker says nothing (it ends with the pool, or by the watch below).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_watch, args=(owner, period), daemon=True, name="owner-watch").start()
 
 

@@ -17,7 +17,7 @@ import pandas as pd
 
 from reflexlib.params import BOUNDS, INDEX, N, NAMES, check_number
 
-__all__ = ["local_mean_cot", "pwls_weights", "fit_modulator", "Modulator"]
+__all__ = ["local_mean_cot", "pwls_weights", "fit_modulator", "Modulator", "read_parameter_table"]
 
 
 def _check_M(M) -> int:
@@ -148,40 +148,43 @@ class Modulator:
                             columns=[f"w{k}" for k in range(self.degree + 1)])
 
     @classmethod
-    def from_coefficients(cls, df: pd.DataFrame, **kwargs) -> "Modulator":
-        """From a table indexed by parameter (or with a ``parameter`` column), columns w0..wD."""
+    def from_coefficients(cls, df: pd.DataFrame, *, degree: int | None = None, source: str = "",
+                          **kwargs) -> "Modulator":
+        """From a table indexed by parameter (or with a ``parameter`` column), columns w0..wD.
+
+        With ``degree`` the table must have exactly the columns w0..w{degree}: a table cut short
+        (fewer columns) is refused instead of being taken as a lower degree. ``source`` prefixes
+        the messages (a file name).
+        """
+        where = f"{source}: " if source else ""
         if "parameter" in df.columns:
             df = df.set_index("parameter")
-        names = [str(n) for n in df.index]
-        missing = [n for n in NAMES if n not in names]
-        unknown = [n for n in names if n not in INDEX]
-        if missing or unknown:
-            raise ValueError("coefficient table: "
-                             + "; ".join(f"{t} parameter(s): {', '.join(x)}" for t, x in
-                                         (("missing", missing), ("unknown", unknown)) if x))
-        if len(set(names)) != len(names):
-            raise ValueError("coefficient table has duplicate parameter names")
+        _check_names([str(n) for n in df.index], f"{where}coefficient table")
         cols = [str(c) for c in df.columns]
         bad = [c for c in cols if not re.fullmatch(r"w\d+", c)]
         if bad or not cols:
-            raise ValueError(f"coefficient table needs columns w0..wD only; unexpected: {bad}")
+            raise ValueError(f"{where}coefficient table needs columns w0..wD only; unexpected: {bad}")
         ks = sorted(int(c[1:]) for c in cols)
         if ks != list(range(len(ks))):
-            raise ValueError(f"coefficient columns must be contiguous w0..wD, got {sorted(cols)}")
-        df = df.set_axis(names, axis=0).set_axis(cols, axis=1)
+            raise ValueError(f"{where}coefficient columns must be contiguous w0..wD, got {sorted(cols)}")
+        if degree is not None and len(ks) != degree + 1:
+            raise ValueError(f"{where}a degree-{degree} modulator has columns w0..w{degree}, this table "
+                             f"has {len(ks)} (w0..w{len(ks) - 1}): is it cut short, or of another "
+                             "degree?")
+        df = df.set_axis([str(n) for n in df.index], axis=0).set_axis(cols, axis=1)
         return cls(df.loc[list(NAMES), [f"w{k}" for k in ks]].to_numpy(dtype=np.float64), **kwargs)
 
     @classmethod
-    def read_csv(cls, path, **kwargs) -> "Modulator":
+    def read_csv(cls, path, *, degree: int | None = None, **kwargs) -> "Modulator":
         """Read a published-format CSV (parameter,w0..wD); metadata stays None.
 
         Numbers are parsed by Python's ``float`` (correctly rounded), so writing and reading back
-        is bit-identical.
+        is bit-identical. A bad file raises ``ValueError`` naming the file and, for a bad cell,
+        its line, parameter and column (:func:`read_parameter_table`); ``degree`` as in
+        :meth:`from_coefficients`.
         """
-        raw = pd.read_csv(path, dtype=str, keep_default_na=False)
-        if "parameter" not in raw.columns:
-            raise ValueError(f"{path}: no 'parameter' column")
-        return cls.from_coefficients(raw.set_index("parameter").map(float), **kwargs)
+        table = read_parameter_table(path)
+        return cls.from_coefficients(table, degree=degree, source=str(path), **kwargs)
 
     def to_csv(self, path) -> None:
         """Write the published format: columns parameter,w0..wD at full precision ('%.17g')."""
@@ -208,3 +211,53 @@ class Modulator:
         meta = ", ".join(f"{k}={getattr(self, k)!r}" for k in ("A", "M", "n_samples", "speed_range")
                          if getattr(self, k) is not None)
         return f"Modulator(degree={self.degree}{', ' + meta if meta else ''}, clip={self.clip})"
+
+
+def _check_names(names: list, what: str) -> None:
+    """The 56 parameter names, each once: else ``ValueError`` naming the duplicated, missing and
+    unknown ones."""
+    seen, dup = set(), []
+    for n in names:
+        if n in seen and n not in dup:
+            dup.append(n)
+        seen.add(n)
+    missing = [n for n in NAMES if n not in seen]
+    unknown = [n for n in names if n not in INDEX]
+    if dup or missing or unknown:
+        raise ValueError(f"{what}: " + "; ".join(
+            f"{t} parameter(s): {', '.join(x)}" for t, x in
+            (("duplicated", dup), ("missing", missing), ("unknown", unknown)) if x))
+
+
+def read_parameter_table(path) -> pd.DataFrame:
+    """A CSV with a ``parameter`` column and number columns, as floats indexed by parameter.
+
+    The modulator format (parameter,w0..wD) and a parameter set (parameter,value). Every cell is
+    parsed by Python's ``float``; an empty, binary or ragged file, a missing ``parameter`` column
+    or a cell that is not a number raise ``ValueError`` naming the file (and line, parameter,
+    column). Names are not checked here (see :meth:`Modulator.from_coefficients`).
+    """
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+        if b"\0" in head:
+            raise ValueError(f"{path}: not a text CSV (binary content)")
+        raw = pd.read_csv(path, dtype=str, keep_default_na=False, encoding="utf-8")
+    except pd.errors.EmptyDataError:
+        raise ValueError(f"{path}: empty file (no header, no rows)") from None
+    except (pd.errors.ParserError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path}: not a readable CSV table ({str(e).strip()})") from None
+    if "parameter" not in raw.columns:
+        raise ValueError(f"{path}: no 'parameter' column (columns: {', '.join(map(str, raw.columns))})")
+    if len(raw) == 0:
+        raise ValueError(f"{path}: a header but no rows")
+    values = raw.set_index("parameter")
+    out = np.empty(values.shape)
+    for i, (name, row) in enumerate(values.iterrows()):
+        for j, (col, cell) in enumerate(row.items()):
+            try:
+                out[i, j] = float(cell)
+            except (TypeError, ValueError):
+                why = "is empty (a row cut short?)" if cell == "" else f"is {cell!r}, not a number"
+                raise ValueError(f"{path}: line {i + 2} (parameter {name}), column {col} {why}") from None
+    return pd.DataFrame(out, index=values.index, columns=values.columns)
