@@ -9,8 +9,10 @@ required: [conditions, run]
 properties:
   results:
     type: string
+    minLength: 1
+    pattern: "\\S"
     default: results
-    description: directory that receives every product of the run
+    description: directory that receives every product of the run (not empty, not /)
   workers:
     type: integer
     minimum: 1
@@ -63,6 +65,7 @@ properties:
     additionalProperties: {$ref: "#/$defs/condition"}
 $defs:
   speed: {type: number, minimum: 0, maximum: 5}
+  gait_speed: {type: number, exclusiveMinimum: 0, maximum: 5}
   condition:
     type: object
     additionalProperties: false
@@ -108,7 +111,7 @@ $defs:
         properties:
           up: {type: array, items: {$ref: "#/$defs/speed"}, minItems: 2, maxItems: 2, default: [1.3, 2.0]}
           down: {type: array, items: {$ref: "#/$defs/speed"}, minItems: 2, maxItems: 2, default: [1.2, 0.4]}
-          step: {type: number, exclusiveMinimum: 0, default: 0.1}
+          step: {type: number, exclusiveMinimum: 0, default: 0.1, description: "must divide each span; at most 100 targets per chain"}
       generations: {type: integer, minimum: 1, default: 300}
       popsize: {type: integer, minimum: 2, default: 20}
       mu: {type: integer, minimum: 1, default: 10}
@@ -124,15 +127,22 @@ $defs:
         description: PWLS weights; must include 1 (the baseline)
         contains: {const: 1}
       M: {type: integer, minimum: 1, default: 125}
-      degree: {type: integer, minimum: 0, maximum: 12, default: 6}
+      degree:
+        type: integer
+        minimum: 0
+        maximum: 12
+        default: 6
+        description: >
+          polynomial degree of the modulators (at most the number of chain targets minus 1; given
+          modulators must have it too)
       gait_targets:
         type: array
         minItems: 3
-        items: {$ref: "#/$defs/speed"}
+        items: {$ref: "#/$defs/gait_speed"}
         default: [0.75, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6]
       cot_range:
         type: array
-        items: {$ref: "#/$defs/speed"}
+        items: {$ref: "#/$defs/gait_speed"}
         minItems: 2
         maxItems: 2
         default: [0.7, 1.6]

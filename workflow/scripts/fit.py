@@ -13,7 +13,7 @@ def main(sm):
     A = float(sm.wildcards.A)
     with open(sm.log[0], "w") as log:
         if cond.modulators:
-            Modulator.read_csv(sm.input[0]).to_csv(sm.output[0])
+            Modulator.read_csv(sm.input[0], degree=cond.degree).to_csv(sm.output[0])
             print(f"given modulator for A={A:g}: {sm.input[0]}", file=log)
             return
         ds = pd.read_parquet(sm.input[0])

@@ -8,7 +8,8 @@ from reflexlib.study import condition, families, format_A
 
 def main(sm):
     cond = condition(sm.config, sm.wildcards.cond)
-    mods = {a: Modulator.read_csv(next(p for p in sm.input if p.endswith(f"_A{format_A(a)}.csv")))
+    mods = {a: Modulator.read_csv(next(p for p in sm.input if p.endswith(f"_A{format_A(a)}.csv")),
+                                  degree=cond.degree)
             for a in cond.A}
     variants = families(cond, mods)[sm.wildcards.family]
     t0 = time.time()

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from reflexlib.study import manifest
+from reflexlib.study import condition, manifest
 
 sm = snakemake  # noqa: F821
 R = Path(sm.params.results)
@@ -58,6 +58,34 @@ s = ["# Reproduction report\n",
      f"over {len(durations)} timed jobs; see `manifest.json`\n"]
 
 ds = table("dataset_summary.csv")
+
+
+def span_warnings(summary) -> list:
+    """A line per dataset whose gait targets or ∫CoT range lie outside its samples' speeds: the
+    modulator extrapolates there, and the tables have NaN or unsteady rows."""
+    out = []
+    for _, r in (summary.iterrows() if summary is not None else []):
+        if r["condition"] not in sm.config["run"]:
+            continue
+        c = condition(sm.config, r["condition"])
+        lo, hi = float(r["speed_min"]), float(r["speed_max"])
+        outside = [v for v in c.gait_targets if not lo <= v <= hi]
+        cot_out = not (lo <= c.cot_range[0] and c.cot_range[1] <= hi)
+        if outside or cot_out:
+            what = []
+            if outside:
+                what.append("gait targets " + ", ".join(f"{v:g}" for v in outside))
+            if cot_out:
+                what.append(f"the ∫CoT range {c.cot_range[0]:g}–{c.cot_range[1]:g}")
+            out.append(f"- **warning**: {r['condition']} dataset {int(r['dataset'])} spans "
+                       f"{lo:.3f}–{hi:.3f} m/s; {' and '.join(what)} lie outside it: the modulator "
+                       "extrapolates there (expect NaN or unsteady rows in the tables below)")
+    return out
+
+
+warn = span_warnings(ds)
+if warn:
+    s += ["## Warnings\n", *warn, ""]
 s += ["## Fig 6 — the datasets\n",
       "Paper: about half of the 102,000 trials walk (about 50,000 samples per dataset); samples span "
       "about 0.56–1.69 m/s; CoT over speed is concave-up.\n", fig("fig06_dataset", "Fig 6"),
