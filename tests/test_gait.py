@@ -109,3 +109,51 @@ def test_bad_input():
     with pytest.raises(TypeError, match="coefficients"):
         generated_gait(object(), 1.0)
 
+
+
+# ---- the gait cache follows the code; a bad entry is computed again (issue 11) --------------------
+
+def test_gait_cache_key_follows_code_and_mujoco(tmp_path, monkeypatch):
+    import mujoco
+    import reflexlib.gait as G
+    mods = {"ref": constant()}
+    a = gait_sweep(mods, [1.2], protocol=SHORT, cache_dir=tmp_path)
+
+    def computed(*patch):
+        with monkeypatch.context() as m:
+            for owner, name, value in patch:
+                m.setattr(owner, name, value, raising=False)
+            calls = []
+            gait_sweep(mods, [1.2], protocol=SHORT, cache_dir=tmp_path, progress=lambda d, n: calls.append(d))
+        return calls[0] == 0                  # nothing came from the cache
+
+    assert not computed()
+    assert computed((G, "source_hash", lambda: "edited"))
+    assert computed((mujoco, "__version__", "9.9.9"))
+    assert computed((G, "physics_fingerprint", lambda setup: {"edited": {}}))
+    pd.testing.assert_frame_equal(gait_sweep(mods, [1.2], protocol=SHORT, cache_dir=tmp_path), a)
+
+
+def test_gait_cache_key_has_every_protocol_field():
+    from dataclasses import fields
+    from reflexlib.gait import _gait_key
+    from reflexlib.trial import Setup
+    W = np.zeros((56, 1))
+    base = _gait_key(W, False, 1.0, Setup(), SHORT, "code")
+    for f in fields(GaitProtocol):
+        v = getattr(SHORT, f.name)
+        other = GaitProtocol(**{**{g.name: getattr(SHORT, g.name) for g in fields(GaitProtocol)},
+                                f.name: v * 2 if f.name != "switch_x" else 1.5})
+        assert _gait_key(W, False, 1.0, Setup(), other, "code") != base, f.name
+
+
+@pytest.mark.parametrize("content", ["", '{"steady": tru', "[1, 2]", '{"steady": true}'])
+def test_bad_gait_cache_entry_is_computed_again(tmp_path, content):
+    mods = {"ref": constant()}
+    a = gait_sweep(mods, [1.2], protocol=SHORT, cache_dir=tmp_path)
+    (entry,) = tmp_path.glob("*.json")
+    entry.write_text(content)
+    with pytest.warns(UserWarning, match=f"{entry.name}.*computing that gait again"):
+        b = gait_sweep(mods, [1.2], protocol=SHORT, cache_dir=tmp_path)
+    pd.testing.assert_frame_equal(a, b)
+    assert gait_sweep(mods, [1.2], protocol=SHORT, cache_dir=tmp_path).equals(a)   # and stored again

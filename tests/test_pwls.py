@@ -228,3 +228,54 @@ def test_bad_inputs():
     clean = fit_modulator(df.drop(index=[3, 50, 51, 7, 9]), A=100.0)
     np.testing.assert_array_equal(got.coefficients, clean.coefficients)
     assert got.n_samples == 295
+
+
+# ---- bad modulator CSVs name the file, line, parameter and column (issue 11) ----------------------
+
+def _good_csv(tmp_path, degree=6):
+    rng = np.random.default_rng(5)
+    m = Modulator(rng.normal(size=(N, degree + 1)))
+    f = tmp_path / "mod.csv"
+    m.to_csv(f)
+    return f
+
+
+def _lines(f):
+    return f.read_text().splitlines()
+
+
+@pytest.mark.parametrize("damage, says", [
+    (lambda L: L[:5] + [L[5].replace(L[5].split(",")[3], "abc")] + L[6:],
+     r"mod\.csv: line 6 \(parameter \w+\), column w2 is 'abc', not a number"),
+    (lambda L: [],
+     r"mod\.csv: empty file"),
+    (lambda L: L[:20] + [L[20][: len(L[20]) // 2].rsplit(",", 1)[0]],
+     r"mod\.csv: line 21 \(parameter \w+\), column w\d is empty"),
+    (lambda L: L[:3] + [L[1]] + L[4:],
+     r"duplicated parameter\(s\): p_SOL; missing parameter\(s\): " + NAMES[2]),
+    (lambda L: L + [L[1]],
+     r"duplicated parameter\(s\): p_SOL"),
+    (lambda L: [",".join(x.split(",")[:3]) for x in L],
+     r"mod\.csv: a degree-6 modulator has columns w0\.\.w6, this table has 2"),
+])
+def test_bad_modulator_csv_is_named(tmp_path, damage, says):
+    f = _good_csv(tmp_path)
+    f.write_text("\n".join(damage(_lines(f))) + "\n")
+    with pytest.raises(ValueError, match=says):
+        Modulator.read_csv(f, degree=6)
+
+
+def test_binary_modulator_csv_is_named(tmp_path):
+    f = tmp_path / "mod.csv"
+    f.write_bytes(bytes(range(256)) * 8)
+    with pytest.raises(ValueError, match=r"mod\.csv: not a text CSV"):
+        Modulator.read_csv(f)
+
+
+def test_good_modulator_csv_reads_back_bit_identical(tmp_path):
+    f = _good_csv(tmp_path, degree=3)
+    m = Modulator.read_csv(f, degree=3)
+    assert m.degree == 3
+    f2 = tmp_path / "again.csv"
+    m.to_csv(f2)
+    assert f2.read_bytes() == f.read_bytes()

@@ -168,3 +168,146 @@ def test_killed_chain_leaves_no_worker_behind(tmp_path):
     alive = [w for w in workers if Path(f"/proc/{w}/stat").exists()
              and Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
     assert not alive, f"workers still running after the chain was killed: {alive}"
+
+
+# ---- reruns, resumes, damaged folders, one writer (issue 11) ---------------------------------------
+
+class _StopAt:
+    """A progress stream that interrupts the chain (as Ctrl-C would) once ``text`` is printed:
+    the checkpoint of that generation is written, the next one is not started."""
+
+    def __init__(self, text):
+        self.text, self.lines = text, []
+
+    def write(self, s):
+        self.lines.append(s)
+        if self.text in s:
+            raise KeyboardInterrupt
+
+    def flush(self):
+        pass
+
+
+def _interrupted(out, settings=None):
+    """A chain of TINY stopped after generation 1 of its second target (first target finished)."""
+    with pytest.raises(KeyboardInterrupt):
+        run_chain(settings or ChainSettings(**TINY), out, workers=1, stream=_StopAt("target 1.40 gen   1/"))
+    return len(pd.read_csv(out / "convergence.csv"))
+
+
+def test_finished_chain_run_again_writes_its_files_again(tmp_path):
+    """What Snakemake does on a rerun: delete the outputs, run the same command; they come back."""
+    args = [sys.executable, "-m", "reflexlib", "chain", "--targets", "1.3", "1.4", "--generations", "2",
+            "--popsize", "6", "--mu", "3", "--seed", "4", "--workers", "1", "--steps", "250",
+            "--out", str(tmp_path)]
+    assert subprocess.run(args, capture_output=True).returncode == 0
+    files = {n: (tmp_path / n).read_bytes() for n in ("convergence.csv", "dataset.parquet")}
+    for n in files:
+        (tmp_path / n).unlink()
+    r = subprocess.run(args, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "already complete" in r.stderr
+    for n, data in files.items():
+        assert (tmp_path / n).read_bytes() == data, n
+
+
+def test_resumed_chain_says_where_and_ends_like_an_uninterrupted_one(tmp_path):
+    assert _interrupted(tmp_path / "a") == 4
+    log = _StopAt("never")
+    resumed = run_chain(ChainSettings(**TINY), tmp_path / "a", workers=1, stream=log)
+    assert "resumed at target 1 (1.400 m/s), generation 1" in "".join(log.lines)
+    whole = run_chain(ChainSettings(**TINY), tmp_path / "b", workers=1, stream=open(os.devnull, "w"))
+    pd.testing.assert_frame_equal(resumed, whole)
+
+
+@pytest.mark.parametrize("damage", ["delete", "truncate"])
+def test_damaged_part_is_named_before_any_work(tmp_path, damage):
+    _interrupted(tmp_path)
+    part = next((tmp_path / "parts").glob("00_*.parquet"))
+    if damage == "delete":
+        part.unlink()
+    else:
+        part.write_bytes(part.read_bytes()[:100])
+    conv = (tmp_path / "convergence.csv").read_bytes()
+    from reflexlib.search import ChainDamaged
+    with pytest.raises(ChainDamaged, match=f"{part.name}.*(restore|delete the chain folder)"):
+        run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=open(os.devnull, "w"))
+    assert (tmp_path / "convergence.csv").read_bytes() == conv          # no generation ran
+
+
+@pytest.mark.parametrize("content", [b"", b"\x80\x05truncated", b"not a pickle at all"])
+def test_corrupt_checkpoint_names_the_file_and_the_choices(tmp_path, content):
+    _interrupted(tmp_path)
+    (tmp_path / "checkpoint.pkl").write_bytes(content)
+    from reflexlib.search import ChainDamaged
+    with pytest.raises(ChainDamaged, match="checkpoint.pkl cannot be read.*delete the chain folder"):
+        run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=open(os.devnull, "w"))
+
+
+def test_changed_physics_fingerprint_is_refused(tmp_path, monkeypatch):
+    """A checkpoint records the bits of two short trials; code that computes others may not resume."""
+    import reflexlib.search as S
+    _interrupted(tmp_path)
+    real = S.physics_fingerprint
+
+    def other_physics(setup):
+        fp = real(setup)
+        fp["noisy"]["distance"] = float.fromhex(fp["noisy"]["distance"]).__add__(1e-12).hex()
+        return fp
+
+    monkeypatch.setattr(S, "physics_fingerprint", other_physics)
+    with pytest.raises(CheckpointMismatch, match="noisy trial distance.*check out the code that wrote it"
+                                                 ".*delete the chain folder"):
+        run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=open(os.devnull, "w"))
+    monkeypatch.undo()
+    run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=open(os.devnull, "w"))   # same code: fine
+
+
+def test_physics_fingerprint_is_fixed_and_sees_the_setup():
+    from reflexlib.fingerprint import physics_fingerprint
+    a, b = physics_fingerprint(Setup()), physics_fingerprint(Setup())
+    assert a == b and set(a) == {"noise-free", "noisy"}
+    assert a["noise-free"] != a["noisy"]
+    assert physics_fingerprint(Setup(noise=0.2))["noisy"] != a["noisy"]
+    assert physics_fingerprint(Setup.short_body())["noise-free"] != a["noise-free"]
+
+
+def _hold_lock(out):
+    code = ("import sys, time; from pathlib import Path; from reflexlib.search import chain_lock\n"
+            f"with chain_lock(Path({str(out)!r})):\n    print('held', flush=True); time.sleep(float(sys.argv[1]))")
+    return code
+
+
+def test_second_writer_is_refused_naming_the_holder(tmp_path):
+    from reflexlib.search import ChainLocked
+    tmp_path.mkdir(exist_ok=True)
+    p = subprocess.Popen([sys.executable, "-c", _hold_lock(tmp_path), "60"], stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "held"
+        with pytest.raises(ChainLocked, match=f"pid {p.pid} "):
+            run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=open(os.devnull, "w"))
+        assert not (tmp_path / "checkpoint.pkl").exists()
+    finally:
+        p.kill()
+        p.wait()
+    # the holder is gone (killed): its lock went with it
+    run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=open(os.devnull, "w"))
+
+
+def test_second_writer_can_wait(tmp_path):
+    p = subprocess.Popen([sys.executable, "-c", _hold_lock(tmp_path), "2"], stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "held"
+        log = _StopAt("never")
+        run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=log, wait=True)
+        assert f"waiting for pid {p.pid}" in "".join(log.lines)
+        assert p.poll() is not None           # it ran after the holder ended
+    finally:
+        p.kill()
+        p.wait()
+
+
+def test_bad_workers_leave_no_folder(tmp_path):
+    with pytest.raises(ValueError, match="workers"):
+        run_chain(ChainSettings(**TINY), tmp_path / "c", workers=0)
+    assert not (tmp_path / "c").exists()

@@ -1,0 +1,124 @@
+"""The command line: bad input is one line and exit status 2 before any work; Ctrl-C is one line."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from reflexlib.cli import main
+
+PUBLISHED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "published"
+TINY = ["--generations", "1", "--popsize", "2", "--mu", "1", "--steps", "5", "--workers", "1"]
+
+
+def run(argv, capsys):
+    """(exit status, stdout, stderr) of ``reflexlib argv``; argparse's own exits included."""
+    try:
+        rc = main(argv)
+    except SystemExit as e:
+        rc = e.code
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def modulator_csv():
+    p = PUBLISHED / "modulator_normal1_A1.csv"
+    if not p.exists():
+        pytest.skip(f"the published modulators are not here ({p})")
+    return str(p)
+
+
+def test_library_error_is_one_line(tmp_path, capsys):
+    assert run(["chain", "--targets", "1.3", *TINY, "--out", str(tmp_path)], capsys)[0] == 0
+    rc, _, err = run(["chain", "--targets", "1.4", *TINY, "--out", str(tmp_path)], capsys)
+    assert rc == 2
+    header, line = err.splitlines()                 # the chain's header, then the error alone
+    assert header.startswith("chain custom seed 1")
+    assert line.startswith("reflexlib chain: error: ") and "other settings (differing: targets)" in line
+
+
+def test_walk_refuses_a_modulator_csv(capsys):
+    rc, out, err = run(["walk", "--params", modulator_csv()], capsys)
+    assert rc == 2 and "modulator CSV" in err and "reflexlib gait" in err and out == ""
+
+
+def test_walk_reads_a_parameter_csv(tmp_path, capsys):
+    from reflexlib import params as P
+    f = tmp_path / "p.csv"
+    pd.DataFrame({"parameter": P.NAMES, "value": P.REFERENCE_GAIT}).to_csv(f, index=False)
+    rc, out, _ = run(["walk", "--params", str(f), "--steps", "20"], capsys)
+    assert rc == 0 and "steps=20 " in out
+    f.write_text(f.read_text().replace("G_HFL,", "G_HFL_typo,"))
+    rc, _, err = run(["walk", "--params", str(f)], capsys)
+    assert rc == 2 and "missing parameter(s): G_HFL" in err and "G_HFL_typo" in err
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["walk", "--steps", "0"], "--steps"),
+    (["walk", "--speed", "nan"], "--speed"),
+    (["chain", "--targets", *TINY], "--targets"),
+    (["gait", "--modulator", "m.csv", "--speed", "1.1", "nan"], "--speed"),
+    (["gait", "--modulator", "m.csv", "--speed", "0"], "--speed"),
+])
+def test_bad_numbers_stop_before_any_work(argv, says, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    rc, out, err = run(argv + (["--out", str(tmp_path / "c")] if argv[0] == "chain" else []), capsys)
+    assert rc == 2 and says in err and out == ""
+    assert not (tmp_path / "c").exists()
+
+
+def test_zero_workers_leave_no_folder(tmp_path, capsys):
+    rc, _, err = run(["chain", "--targets", "1.3", *TINY, "--workers", "0", "--out", str(tmp_path / "c")],
+                     capsys)
+    assert rc == 2 and "--workers" in err
+    assert not (tmp_path / "c").exists()
+
+
+@pytest.mark.parametrize("speed, note", [("0", True), ("100", True), ("1.25", False)])
+def test_walk_says_that_speed_only_sets_the_cost_target(speed, note, capsys):
+    rc, out, err = run(["walk", "--speed", speed, "--steps", "20"], capsys)
+    assert rc == 0 and "walked=" in out
+    assert ("only sets the target v_tar of the cost" in err) == note
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="signals to a process group")
+def test_ctrl_c_in_a_chain_is_one_line_and_it_resumes(tmp_path):
+    args = [sys.executable, "-m", "reflexlib", "chain", "--targets", "1.3", "--generations", "400",
+            "--popsize", "6", "--mu", "3", "--workers", "2", "--steps", "250", "--out", str(tmp_path)]
+    p = subprocess.Popen(args, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
+                         start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (tmp_path / "convergence.csv").exists():
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGINT)              # what Ctrl-C in a terminal does
+    err = p.communicate(timeout=60)[1]
+    lines = [x for x in err.splitlines() if not x.startswith("target ")]
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and len(lines) == 2, lines      # the header and one line
+    assert "interrupted" in lines[-1] and "resume" in lines[-1]
+    done = len(pd.read_csv(tmp_path / "convergence.csv"))
+    # the same chain resumes where it stopped (stopped again after one more generation)
+    from reflexlib.search import ChainSettings, run_chain
+    from reflexlib.trial import Setup
+    s = ChainSettings(targets=(1.3,), generations=400, popsize=6, mu=3, seed=1, setup=Setup(T=250))
+    log = _Stop()
+    with pytest.raises(KeyboardInterrupt):
+        run_chain(s, tmp_path, workers=1, stream=log)
+    assert f"resumed at target 0 (1.300 m/s), generation {done}" in log.lines
+
+
+class _Stop:
+    def __init__(self):
+        self.lines = []
+
+    def write(self, s):
+        self.lines.append(s)
+        if s.startswith("target "):
+            raise KeyboardInterrupt
+
+    def flush(self):
+        pass
