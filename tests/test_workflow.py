@@ -1,23 +1,47 @@
 """The workflow: lint, dry runs of the full study and the cluster profile, bad configs, the smoke
-run end to end with every notebook executed."""
+run end to end with every notebook executed, chain reruns and a stopped run resumed.
+
+Every run happens in a temporary copy of the checkout (its workflow, notebooks, config and
+profiles; not its results/ or .snakemake/), so a user's own runs, finished or interrupted, do
+not change what the tests see."""
 import json
 import os
+import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+#: what a run writes into a checkout, and what is not the workflow's: not copied
+NOT_COPIED = shutil.ignore_patterns(".snakemake", ".venv", "results", ".git", "__pycache__",
+                                    "*.egg-info", ".pytest_cache", "MUJOCO_LOG.TXT")
 
 
-def snakemake(*args, cwd=ROOT, timeout=1800):
-    return subprocess.run(SNAKEMAKE + list(args), cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout)
+@pytest.fixture(scope="session")
+def checkout(tmp_path_factory) -> Path:
+    """A copy of the checkout, with ../shared beside it as the config's paths expect."""
+    base = tmp_path_factory.mktemp("checkout")
+    shutil.copytree(ROOT, base / "repo", ignore=NOT_COPIED, symlinks=True)
+    if (ROOT.parent / "shared").exists():
+        (base / "shared").symlink_to(ROOT.parent / "shared")
+    return base / "repo"
 
 
-def test_lint():
+@pytest.fixture
+def snakemake(checkout):
+    def run(*args, timeout=1800):
+        return subprocess.run(SNAKEMAKE + list(args), cwd=checkout, capture_output=True, text=True,
+                              timeout=timeout)
+    return run
+
+
+def test_lint(snakemake):
     r = snakemake("--lint")
     assert r.returncode == 0, r.stdout + r.stderr
 
@@ -37,7 +61,7 @@ def job_counts(out: str) -> dict:
     return counts
 
 
-def test_dry_run_of_the_full_study():
+def test_dry_run_of_the_full_study(snakemake):
     r = snakemake("-n", "--cores", "2")
     assert r.returncode == 0, r.stderr
     c = job_counts(r.stdout)
@@ -51,13 +75,13 @@ def test_dry_run_of_the_full_study():
         assert c[nb] == 1
 
 
-def test_cluster_profile_dry_run():
+def test_cluster_profile_dry_run(snakemake):
     pytest.importorskip("snakemake_executor_plugin_slurm")
     r = snakemake("--profile", "profiles/slurm", "-n")
     assert r.returncode == 0, r.stderr
 
 
-def test_a_new_condition_is_config_alone(tmp_path):
+def test_a_new_condition_is_config_alone(snakemake, tmp_path):
     extra = tmp_path / "extra.yaml"
     extra.write_text("conditions:\n  body90: {body: {scale: 0.9}, seeds: [1], substitution: false}\n"
                      "run: [normal, body90]\n")
@@ -73,8 +97,17 @@ def test_a_new_condition_is_config_alone(tmp_path):
     ("conditions:\n  normal:\n    A: [1, 0.5]\n", "'A'"),
     ("run: [normal, tall]\n", "tall"),
     ("workers: 0\n", "workers"),
+    ("conditions:\n  normal:\n    gait_targets: [0, 1.0, 1.2]\n", "gait_targets"),
+    ("conditions:\n  normal:\n    cot_range: [0, 1.6]\n", "cot_range"),
+    ("figure_condition: short_body\nrun: [normal]\n", "figure_condition 'short_body'"),
+    ("conditions:\n  normal:\n    chains: {up: [1.3, 2.0], down: [1.2, 0.4], step: 0.00001}\n",
+     "70,001 targets"),
+    ("conditions:\n  normal:\n    chains: {up: [1.3, 2.0], down: [1.2, 0.4], step: 0.3}\n",
+     "does not divide"),
+    ("conditions:\n  normal:\n    chains: {up: [1.3, 1.4], down: [1.2, 1.1], step: 0.1}\n    degree: 6\n",
+     "degree 6 is too high"),
 ])
-def test_bad_config_fails_before_any_job(tmp_path, text, names):
+def test_bad_config_fails_before_any_job(snakemake, tmp_path, text, names):
     bad = tmp_path / "bad.yaml"
     bad.write_text(text)
     r = snakemake("-n", "--cores", "2", "--configfile", str(bad), "--config", f"results={tmp_path}/out")
@@ -83,15 +116,26 @@ def test_bad_config_fails_before_any_job(tmp_path, text, names):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("results", ['""', '" "', "/"])
+def test_results_must_name_a_directory(snakemake, tmp_path, results):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"results: {results}\n")
+    r = snakemake("-n", "--cores", "2", "--configfile", str(bad))
+    assert r.returncode != 0 and "results" in r.stdout + r.stderr
+
+
 @pytest.mark.workflow
-def test_smoke_run_end_to_end(tmp_path):
-    """The smoke profile: real (tiny) computation through every rule and notebook."""
-    out = tmp_path / "smoke"
+def test_smoke_run_end_to_end(snakemake, tmp_path):
+    """The smoke profile: real (tiny) computation through every rule and notebook, into a results
+    path with a space and a ';' (every path reaches the shell quoted)."""
+    out = tmp_path / "smoke; run"
     r = snakemake("--cores", "2", "--configfile", "profiles/smoke.yaml", "--config", f"results={out}",
                   timeout=1500)
     assert r.returncode == 0, (r.stdout + r.stderr)[-5000:]
     report = (out / "REPORT.md").read_text()
     assert "Fig 10" in report and "Fig 18" in report
+    # the smoke datasets reach about 1.2 m/s; the gait target 1.3 lies outside: said in the report
+    assert "## Warnings" in report and "gait targets 1.3" in report
     figures = {p.stem for p in (out / "figures").glob("*.png")}
     for f in ("fig04_modulator", "fig05_pwls_toy", "fig06_dataset", "figS1_convergence",
               "fig07_snapshots", "fig08_gait_cycle", "fig09_speed_control", "fig10_cot",
@@ -121,7 +165,7 @@ def test_notebooks_are_stored_without_outputs():
                 assert not c.get("outputs") and c.get("execution_count") is None, nb.name
 
 
-def test_given_modulators_skip_the_search(tmp_path):
+def test_given_modulators_skip_the_search(snakemake, tmp_path):
     """A condition with given modulators (the paper's published ones) has no chains or fits."""
     pub = ROOT.parent / "shared" / "data" / "published"
     if not (pub / "modulator_normal1_A1.csv").exists():
@@ -132,3 +176,48 @@ def test_given_modulators_skip_the_search(tmp_path):
     c = job_counts(r.stdout)
     assert "chain" not in c and "dataset" not in c
     assert c["modulator"] == 2 and c["gaits"] == 3
+
+
+SMOKE_CHAIN = "{out}/normal/chains/seed1_up/dataset.parquet"
+
+
+@pytest.mark.workflow
+def test_forced_rerun_of_a_finished_chain_keeps_its_dataset(snakemake, tmp_path):
+    """Snakemake deletes a job's outputs before it runs it again; the chain writes them again."""
+    target = SMOKE_CHAIN.format(out=tmp_path)
+    args = [target, "--cores", "2", "--configfile", "profiles/smoke.yaml", "--config", f"results={tmp_path}"]
+    r = snakemake(*args)
+    assert r.returncode == 0, r.stderr[-3000:]
+    folder = Path(target).parent
+    before = {n: (folder / n).read_bytes() for n in ("dataset.parquet", "convergence.csv")}
+    r = snakemake(*args[:1], "--forcerun", "chain", *args[1:])
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "rule chain" in r.stdout + r.stderr                    # it did run again
+    assert {n: (folder / n).read_bytes() for n in before} == before
+
+
+@pytest.mark.workflow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="signals to a process group")
+def test_a_stopped_run_resumes_with_the_plain_command(snakemake, checkout, tmp_path):
+    """The README's stop and resume: Ctrl-C during a chain, then the same command again."""
+    target = SMOKE_CHAIN.format(out=tmp_path)
+    longer = tmp_path / "longer.yaml"                     # long enough to be stopped in the middle
+    longer.write_text("conditions:\n  normal:\n    generations: 12\n")
+    args = SNAKEMAKE + [target, "--cores", "1", "--configfile", "profiles/smoke.yaml", str(longer),
+                        "--config", f"results={tmp_path}"]
+    conv = Path(target).parent / "convergence.csv"
+    p = subprocess.Popen(args, cwd=checkout, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                         text=True, start_new_session=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and p.poll() is None and not (conv.exists() and len(pd.read_csv(conv)) >= 2):
+        time.sleep(0.1)
+    assert p.poll() is None, p.communicate()[1][-3000:]
+    os.killpg(p.pid, signal.SIGINT)                       # Ctrl-C in the terminal
+    p.communicate(timeout=120)
+    assert not Path(target).exists(), "the chain finished before it was stopped"
+    r = subprocess.run(args, cwd=checkout, capture_output=True, text=True, timeout=1200)
+    assert r.returncode == 0, r.stderr[-3000:]
+    log = (Path(target).parent / "chain.log").read_text()
+    assert "interrupted" in log and "resumed at target" in log
+    job_log = (tmp_path / "logs" / "chain_normal_seed1_up.log").read_text()
+    assert job_log.startswith(log.split("interrupted")[0])   # the job's log keeps the history
