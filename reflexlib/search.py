@@ -62,7 +62,7 @@ from .trial import Setup, evaluate
 __all__ = ["ChainSettings", "run_chain", "chain_targets", "carry_over", "sampling_covariance",
            "DATASET_COLUMNS", "ChainError", "CheckpointMismatch", "ChainDamaged", "ChainLocked",
            "read_dataset", "new_strategy", "chain_lock", "load_checkpoint", "verify_parts",
-           "finish_target", "finish_chain"]
+           "start_chain", "finish_target", "finish_chain"]
 
 DATASET_COLUMNS = (list(P.NAMES) + ["speed", "cot", "cost", "distance", "target", "generation",
                                     "index", "seed", "chain", "condition"])
@@ -232,63 +232,76 @@ def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
     ident = settings.identity()
     fingerprint = physics_fingerprint(settings.setup)       # once per call, before any file
     (out / "parts").mkdir(parents=True, exist_ok=True)
-    ck = out / "checkpoint.pkl"
     with chain_lock(out, wait=wait, stream=stream):
-        if ck.exists():
-            state = load_checkpoint(ck, ident, fingerprint, stream=stream)
-            verify_parts(out, settings, state)
-            if state["complete"]:
-                print(f"chain already complete: writing its dataset again from {out / 'parts'}",
-                      file=stream, flush=True)
-            else:
-                print(f"resumed at target {state['k']} ({settings.targets[state['k']]:.3f} m/s), "
-                      f"generation {state['gen']}", file=stream, flush=True)
-        else:
-            es = new_strategy(settings.setup.start_mean, settings, _es_seed(settings, 0))
-            state = dict(version=CHECKPOINT_VERSION, settings=ident, k=0, gen=0, es=es,
-                         rows=[], convergence=[], complete=False, elapsed=0.0, parts={},
-                         fingerprint=fingerprint, versions=code_versions())
+        state = start_chain(out, settings, fingerprint, stream=stream)
         (out / "settings.json").write_text(json.dumps(ident, indent=1))
-
-        G, lam = settings.generations, settings.popsize
-        done = (state["k"] * G + state["gen"]) * lam
-        prog = _Progress(settings.trials, done, stream, progress_every)
-        pool = None
-        if workers > 1 and not state["complete"]:
-            pool = process_pool(workers)
-        try:
-            while not state["complete"]:
-                k, target, es = state["k"], settings.targets[state["k"]], state["es"]
-                while state["gen"] < G:
-                    t0 = time.time()
-                    gen = state["gen"]
-                    X = es.ask()
-                    jobs = [(np.asarray(x), target, settings.setup, _noise_seed(settings.seed, target, gen, i))
-                            for i, x in enumerate(X)]
-                    res = list(pool.map(_trial, jobs, chunksize=max(1, lam // (4 * workers)))) if pool \
-                        else [_trial(j) for j in jobs]
-                    f = [r[3] for r in res]
-                    es.tell(X, f)
-                    walked = [r[0] for r in res]
-                    for i, (x, r) in enumerate(zip(X, res)):
-                        if r[0]:
-                            state["rows"].append(list(map(float, x)) + [r[1], r[2], r[3], r[4], target, gen, i,
-                                                                         settings.seed, settings.chain,
-                                                                         settings.setup.name])
-                    state["convergence"].append(dict(target=target, generation=gen, best_f=float(np.min(f)),
-                                                     mean_f=float(np.mean(f)), walking=float(np.mean(walked)),
-                                                     sigma=float(es.sigma), seconds=time.time() - t0))
-                    state["gen"] = gen + 1
-                    state["elapsed"] += time.time() - t0
-                    done += lam
-                    _checkpoint(out, ck, state)
-                    prog.line(done, target, gen, G, f, walked)
-                finish_target(out, settings, state)
-                _checkpoint(out, ck, state)
-        finally:
-            if pool is not None:
-                pool.shutdown(cancel_futures=True)
+        _run_generations(settings, out, state, workers, progress_every, stream)
         return finish_chain(out, settings, state)
+
+
+def start_chain(out: Path, settings: ChainSettings, fingerprint: dict, *, stream=sys.stderr) -> dict:
+    """The state a run of the chain starts from: its checked checkpoint (:func:`load_checkpoint`,
+    :func:`verify_parts`) with a line saying where it resumes, or a new search."""
+    ck, ident = out / "checkpoint.pkl", settings.identity()
+    if not ck.exists():
+        es = new_strategy(settings.setup.start_mean, settings, _es_seed(settings, 0))
+        return dict(version=CHECKPOINT_VERSION, settings=ident, k=0, gen=0, es=es,
+                    rows=[], convergence=[], complete=False, elapsed=0.0, parts={},
+                    fingerprint=fingerprint, versions=code_versions())
+    state = load_checkpoint(ck, ident, fingerprint, stream=stream)
+    verify_parts(out, settings, state)
+    if state["complete"]:
+        print(f"chain already complete: writing its dataset again from {out / 'parts'}",
+              file=stream, flush=True)
+    else:
+        print(f"resumed at target {state['k']} ({settings.targets[state['k']]:.3f} m/s), "
+              f"generation {state['gen']}", file=stream, flush=True)
+    return state
+
+
+def _run_generations(settings: ChainSettings, out: Path, state: dict, workers: int,
+                     progress_every: int, stream) -> None:
+    """The generations still to run, each followed by a checkpoint; nothing for a complete chain."""
+    ck = out / "checkpoint.pkl"
+    G, lam = settings.generations, settings.popsize
+    done = (state["k"] * G + state["gen"]) * lam
+    prog = _Progress(settings.trials, done, stream, progress_every)
+    pool = None
+    if workers > 1 and not state["complete"]:
+        pool = process_pool(workers)
+    try:
+        while not state["complete"]:
+            k, target, es = state["k"], settings.targets[state["k"]], state["es"]
+            while state["gen"] < G:
+                t0 = time.time()
+                gen = state["gen"]
+                X = es.ask()
+                jobs = [(np.asarray(x), target, settings.setup, _noise_seed(settings.seed, target, gen, i))
+                        for i, x in enumerate(X)]
+                res = list(pool.map(_trial, jobs, chunksize=max(1, lam // (4 * workers)))) if pool \
+                    else [_trial(j) for j in jobs]
+                f = [r[3] for r in res]
+                es.tell(X, f)
+                walked = [r[0] for r in res]
+                for i, (x, r) in enumerate(zip(X, res)):
+                    if r[0]:
+                        state["rows"].append(list(map(float, x)) + [r[1], r[2], r[3], r[4], target, gen, i,
+                                                                     settings.seed, settings.chain,
+                                                                     settings.setup.name])
+                state["convergence"].append(dict(target=target, generation=gen, best_f=float(np.min(f)),
+                                                 mean_f=float(np.mean(f)), walking=float(np.mean(walked)),
+                                                 sigma=float(es.sigma), seconds=time.time() - t0))
+                state["gen"] = gen + 1
+                state["elapsed"] += time.time() - t0
+                done += lam
+                _checkpoint(out, ck, state)
+                prog.line(done, target, gen, G, f, walked)
+            # the target is finished: its part first, then a checkpoint pointing past it
+            finish_target(out, settings, state)
+            _checkpoint(out, ck, state)
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
 
 
 class ChainError(RuntimeError):

@@ -61,11 +61,12 @@ def test_walk_reads_a_parameter_csv(tmp_path, capsys):
     (["walk", "--steps", "0"], "--steps"),
     (["walk", "--speed", "nan"], "--speed"),
     (["chain", "--targets", *TINY], "--targets"),
-    (["gait", "--modulator", "m.csv", "--speed", "1.1", "nan"], "--speed"),
-    (["gait", "--modulator", "m.csv", "--speed", "0"], "--speed"),
+    (["gait", "--modulator", "MOD", "--speed", "1.1", "nan"], "--speed"),
+    (["gait", "--modulator", "MOD", "--speed", "0"], "--speed"),
 ])
 def test_bad_numbers_stop_before_any_work(argv, says, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
+    argv = [modulator_csv() if a == "MOD" else a for a in argv]
     rc, out, err = run(argv + (["--out", str(tmp_path / "c")] if argv[0] == "chain" else []), capsys)
     assert rc == 2 and says in err and out == ""
     assert not (tmp_path / "c").exists()
