@@ -1,4 +1,4 @@
-"""Command line: ``reflexlib walk | bench | chain | gait | model | view``.
+"""Command line: ``reflexlib walk | bench | chain | gait | model | view | status``.
 
 Each command prints what it measured. ``python -m reflexlib ...`` works the same.
 """
@@ -101,7 +101,7 @@ def cmd_chain(args) -> int:
     t = time.time()
     ds = run_chain(s, args.out, workers=args.workers, progress_every=args.progress_every,
                    wait=args.wait)
-    print(f"{len(ds)} walking samples in {time.time() - t:.0f} s -> {args.out}/dataset.parquet")
+    print(f"{len(ds)} walking samples in {time.time() - t:.0f} s -> {args.out}/parts (summary.json)")
     return 0
 
 
@@ -134,6 +134,38 @@ def _library_error(e: Exception) -> bool:
     search = sys.modules.get("reflexlib.search")       # loaded by the commands that use it
     chain_error = (search.ChainError,) if search is not None else ()
     return isinstance(e, (ValueError, OSError, KeyError) + chain_error)
+
+
+def cmd_status(args) -> int:
+    """One line per chain folder (``<results>/<condition>/chains/*`` and one run level deeper),
+    then each chain's walking fraction per target; the ETA assumes the chains run one after
+    another at their own measured rate (an upper bound when several run at once)."""
+    from pathlib import Path
+    from .search import chain_status
+    root = Path(args.results)
+    if not root.is_dir():
+        raise ValueError(f"no results folder {root}")
+    folders = sorted(set(root.glob("*/chains/*/")) | set(root.glob("*/*/chains/*/")))
+    if not folders:
+        print(f"no chains under {root}")
+        return 0
+    eta = 0.0
+    for f in folders:
+        st = chain_status(f)
+        name = str(f.relative_to(root))
+        if st["state"] == "not started":
+            print(f"{name:40s} not started")
+            continue
+        eta += 0 if st["eta_s"] != st["eta_s"] else st["eta_s"]
+        print(f"{name:40s} {st['state']:18s} {st['trials_done']:6d}/{st['trials']} trials, "
+              f"target {st['target']:.2f} gen {st['generation']}, {st['walking_samples']} walking, "
+              f"{st['trials_per_s']:.2f} trials/s, ETA {st['eta_s'] / 3600:.1f} h")
+        for t, d in st["per_target"].items():
+            first = "-" if d["first_walker"] is None else d["first_walker"]
+            print(f"    {t:.2f} m/s: {d['generations']:3d} generations, walking {d['walking_fraction']:6.1%}, "
+                  f"first walker in generation {first}")
+    print(f"remaining chain time at the measured rates: {eta / 3600:.1f} h")
+    return 0
 
 
 def main(argv=None) -> int:
@@ -192,6 +224,10 @@ def main(argv=None) -> int:
     p.add_argument("--modulator", default=None, help="modulator CSV (default: reference gait only)")
     p.add_argument("--speed", type=_speed, default=1.25)
     p.set_defaults(func=cmd_view)
+
+    p = sub.add_parser("status", help="every chain's state, walking fraction and ETA under a results folder")
+    p.add_argument("results", nargs="?", default="results")
+    p.set_defaults(func=cmd_status)
 
     args = ap.parse_args(argv)
     try:

@@ -44,7 +44,9 @@ target, generation, index), so the dataset does not depend on the number of work
 generation the chain writes a checkpoint (optimizer state with its own random generator, the
 current target's samples) atomically; finished targets are Parquet parts, whose hashes the
 checkpoint records. A chain killed at any moment resumes from its last checkpoint and ends with the
-same dataset; a finished chain run again writes its dataset and convergence log again, identical.
+same dataset; a finished chain run again writes its ``summary.json`` and convergence log again,
+identical. The rows are stored once, in the parts (zstd, :func:`write_parquet`);
+:func:`read_dataset` reads a chain's or a seed's two chains' dataset from them.
 Before any work a resumed chain checks its checkpoint (settings, format, the physics fingerprint
 of :mod:`reflexlib.fingerprint`) and every finished part, and one process at a time writes a chain
 folder (:func:`chain_lock`).
@@ -68,6 +70,8 @@ from pathlib import Path
 import cma
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from . import params as P
 from .fingerprint import code_versions, fingerprint_difference, physics_fingerprint
@@ -77,7 +81,7 @@ from .trial import Setup, evaluate
 __all__ = ["ChainSettings", "run_chain", "chain_targets", "carry_over", "sampling_covariance",
            "DATASET_COLUMNS", "ChainError", "CheckpointMismatch", "ChainDamaged", "ChainLocked",
            "read_dataset", "new_strategy", "ask_in_bounds", "injected", "MAX_REDRAWS", "INJECT_START",
-           "chain_lock", "load_checkpoint", "verify_parts", "start_chain", "finish_target",
+           "chain_lock", "load_checkpoint", "verify_parts", "start_chain", "finish_target", "chain_status",
            "finish_chain"]
 
 DATASET_COLUMNS = (list(P.NAMES) + ["speed", "cot", "cost", "distance", "target", "generation",
@@ -236,6 +240,40 @@ def _generation_log(target, gen, res, counted, es, draws, clipped, seconds) -> d
                 seconds=seconds)
 
 
+def chain_status(out) -> dict:
+    """Where a chain folder stands, from its files alone (no lock taken, nothing written):
+    ``state`` ("not started", "running or stopped", "complete"), trials done of the total,
+    walking samples, the walking fraction per target (counted trials, as the published logs),
+    simulated control steps and chain wall seconds (sums of ``convergence.csv``), trials per
+    second of chain time and the chain's ETA at that rate."""
+    out = Path(out)
+    settings = json.loads((out / "settings.json").read_text()) if (out / "settings.json").exists() else None
+    conv = pd.read_csv(out / "convergence.csv") if (out / "convergence.csv").exists() else pd.DataFrame()
+    if settings is None:
+        return dict(folder=str(out), state="not started")
+    lam, G = settings["popsize"], settings["generations"]
+    total = lam * G * len(settings["targets"])
+    done = lam * len(conv)
+    counted = (lam - conv["injected"]) if "injected" in conv else lam
+    walking = (conv["walking"] * counted).round() if len(conv) else pd.Series(dtype=float)
+    per_target = {}
+    for t, g in conv.assign(w=walking, n=counted).groupby("target", sort=False) if len(conv) else []:
+        per_target[float(t)] = dict(generations=len(g), walking_fraction=float(g.w.sum() / g.n.sum()),
+                                    first_walker=(int(g.generation[g.w > 0].iloc[0]) + 1   # 1-based
+                                                  if (g.w > 0).any() else None))
+    seconds = float(conv["seconds"].sum()) if len(conv) else 0.0
+    rate = done / seconds if seconds > 0 else float("nan")
+    complete = (out / "summary.json").exists() and done == total
+    return dict(folder=str(out), state="complete" if complete else "running or stopped",
+                chain=settings["chain"], seed=settings["seed"], trials_done=done, trials=total,
+                target=float(conv["target"].iloc[-1]) if len(conv) else settings["targets"][0],
+                generation=int(conv["generation"].iloc[-1]) + 1 if len(conv) else 0,
+                walking_samples=int(walking.sum()) if len(conv) else 0, per_target=per_target,
+                control_steps=int(conv["steps"].sum()) if "steps" in conv else None,
+                seconds=seconds, trials_per_s=rate,
+                eta_s=(total - done) / rate if rate == rate and rate > 0 else float("nan"))
+
+
 def _write_atomic(path: Path, write) -> None:
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")
     write(tmp)
@@ -255,9 +293,31 @@ def _frame(rows: list) -> pd.DataFrame:
     return df
 
 
-def read_dataset(path) -> pd.DataFrame:
-    """A chain's or a merged dataset (Parquet)."""
-    return pd.read_parquet(path)
+def write_parquet(df: pd.DataFrame, path) -> None:
+    """A dataset table as Parquet, losslessly and small: zstd, with the float columns in byte
+    streams (``BYTE_STREAM_SPLIT``: the sign/exponent bytes of the 56 parameters compress, their
+    mantissas do not), about 0.75 of plain zstd; the read-back frame equals ``df``."""
+    floats = [c for c in df.columns if df[c].dtype == np.float64]
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    pq.write_table(table, path, compression="zstd",
+                   use_dictionary=[c for c in df.columns if c not in floats],
+                   use_byte_stream_split=floats)
+
+
+def read_dataset(*chains) -> pd.DataFrame:
+    """A dataset: the finished parts of one or more chain folders, concatenated in target order
+    (protocol.md §1: a dataset is both chains of one seed). Each folder must be a finished chain
+    (its ``summary.json`` lists the parts, with their hashes checked when the chain finished)."""
+    frames = []
+    for out in map(Path, chains):
+        summary = out / "summary.json"
+        if not summary.exists():
+            raise ChainError(f"{out} is not a finished chain (no summary.json): run the chain first")
+        for name in json.loads(summary.read_text())["parts"]:
+            frames.append(pd.read_parquet(out / "parts" / name))
+    if not frames:
+        raise ValueError("read_dataset needs at least one chain folder")
+    return pd.concat(frames, ignore_index=True)
 
 
 class _Progress:
@@ -284,8 +344,8 @@ def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
     ``out`` receives ``checkpoint.pkl`` (every generation), ``parts/*.parquet`` (finished
     targets), ``convergence.csv`` (per generation: best and mean f and walking fraction of the
     counted trials, σ, ``steps`` = control steps simulated by all its trials, ``injected``,
-    ``redraws``, ``clipped`` and wall seconds) and, at the end, ``dataset.parquet``. Run again on
-    a finished chain, it writes ``convergence.csv`` and ``dataset.parquet`` again from the
+    ``redraws``, ``clipped`` and wall seconds) and, at the end, ``summary.json``. Run again on
+    a finished chain, it writes ``convergence.csv`` and ``summary.json`` again from the
     checkpoint and the parts (identical files, nothing computed). One process writes a chain at a
     time (:func:`chain_lock`; with ``wait`` a second one waits instead of being refused). Before
     any work an existing checkpoint is checked (:func:`load_checkpoint`, :func:`verify_parts`):
@@ -464,7 +524,7 @@ def finish_target(out: Path, settings: ChainSettings, state: dict) -> None:
     """Write the finished target's part, record its hash, move the state to the next target."""
     k = state["k"]
     part = _part_path(out, k, settings.targets[k])
-    _write_atomic(part, lambda p: _frame(state["rows"]).to_parquet(p, index=False))
+    _write_atomic(part, lambda p: write_parquet(_frame(state["rows"]), p))
     state["parts"][k] = {"sha256": _file_digest(part), "bytes": part.stat().st_size}
     if k + 1 < len(settings.targets):
         state.update(k=k + 1, gen=0, rows=[],
@@ -475,11 +535,25 @@ def finish_target(out: Path, settings: ChainSettings, state: dict) -> None:
 
 def finish_chain(out: Path, settings: ChainSettings, state: dict) -> pd.DataFrame:
     """The products of a complete chain, written (again) from its state and parts:
-    ``convergence.csv`` and ``dataset.parquet``."""
+    ``convergence.csv`` and ``summary.json`` (its parts with their hashes, trials, walking
+    samples, speed span, simulated control steps, wall seconds, the physics fingerprint and code
+    versions). The rows stay in the parts, stored once; :func:`read_dataset` reads them."""
     _write_convergence(out, state)
     parts = [_part_path(out, k, t) for k, t in enumerate(settings.targets)]
     ds = pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
-    _write_atomic(out / "dataset.parquet", lambda p: ds.to_parquet(p, index=False))
+    conv = pd.DataFrame(state["convergence"])
+    summary = dict(
+        chain=settings.chain, seed=settings.seed, condition=settings.setup.name,
+        targets=list(settings.targets), trials=settings.trials, walking_samples=len(ds),
+        walking_fraction=len(ds) / settings.trials,
+        speed_min=float(ds.speed.min()) if len(ds) else None,
+        speed_max=float(ds.speed.max()) if len(ds) else None,
+        control_steps=int(conv["steps"].sum()) if "steps" in conv else None,
+        wall_seconds=float(state["elapsed"]),
+        parts={p.name: state["parts"][k]["sha256"] for k, p in enumerate(parts)},
+        fingerprint=state.get("fingerprint"), versions=state.get("versions"))
+    _write_atomic(out / "summary.json",
+                  lambda p: p.write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n"))
     return ds
 
 

@@ -174,7 +174,7 @@ def test_gait_cache_key_has_every_protocol_field():
     for f in fields(GaitProtocol):
         v = getattr(SHORT, f.name)
         other = GaitProtocol(**{**{g.name: getattr(SHORT, g.name) for g in fields(GaitProtocol)},
-                                f.name: v * 2 if f.name != "switch_x" else 1.5})
+                                f.name: 1.5 if f.name == "switch_x" else (v * 2 if v else 1)})
         assert _gait_key(W, False, 1.0, Setup(), other, "code") != base, f.name
 
 

@@ -1,4 +1,5 @@
 """Dataset sweeps: tiny chains, kill -9 and resume, workers, covariance carry-over, mismatches."""
+import json
 import math
 import os
 import pickle
@@ -14,7 +15,7 @@ import pytest
 
 from reflexlib import params as P
 from reflexlib.search import (DATASET_COLUMNS, MAX_REDRAWS, ChainSettings, CheckpointMismatch,
-                              _es_seed, _noise_seed, ask_in_bounds, carry_over, chain_targets,
+                              _es_seed, _noise_seed, ask_in_bounds, read_dataset, carry_over, chain_targets,
                               new_strategy, run_chain, sampling_covariance)
 from reflexlib.trial import Setup, evaluate
 
@@ -40,7 +41,10 @@ def test_tiny_chain_dataset(tmp_path):
     conv = pd.read_csv(tmp_path / "a" / "convergence.csv")
     assert len(conv) == 6 and {"best_f", "mean_f", "walking", "sigma", "steps"} <= set(conv.columns)
     assert conv.steps.between(6, 6 * 250).all()
-    assert pd.read_parquet(tmp_path / "a" / "dataset.parquet").equals(ds)
+    assert read_dataset(tmp_path / "a").equals(ds)
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert summary["walking_samples"] == len(ds) and summary["control_steps"] == conv.steps.sum()
+    assert sorted(summary["parts"]) == sorted(p.name for p in (tmp_path / "a" / "parts").iterdir())
     # a finished chain run again returns the same dataset without computing anything
     t = time.time()
     assert run_chain(s, tmp_path / "a", workers=1, stream=open(os.devnull, "w")).equals(ds)
@@ -68,12 +72,12 @@ def test_killed_chain_resumes_to_the_same_dataset(tmp_path):
         time.sleep(0.05)
     p.send_signal(signal.SIGKILL)
     p.wait()
-    assert not (out / "dataset.parquet").exists(), "the chain finished before it was killed"
+    assert not (out / "summary.json").exists(), "the chain finished before it was killed"
     done = len(pd.read_csv(conv))
     assert 1 <= done < 6
     r = subprocess.run(args + ["--out", str(out)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    resumed = pd.read_parquet(out / "dataset.parquet")
+    resumed = read_dataset(out)
     s = ChainSettings(targets=(1.3, 1.4), generations=3, popsize=6, mu=3, seed=4, chain="custom",
                       setup=Setup(T=250))
     whole = run_chain(s, tmp_path / "whole", workers=1, stream=open(os.devnull, "w"))
@@ -289,7 +293,7 @@ def test_finished_chain_run_again_writes_its_files_again(tmp_path):
             "--popsize", "6", "--mu", "3", "--seed", "4", "--workers", "1", "--steps", "250",
             "--out", str(tmp_path)]
     assert subprocess.run(args, capture_output=True).returncode == 0
-    files = {n: (tmp_path / n).read_bytes() for n in ("convergence.csv", "dataset.parquet")}
+    files = {n: (tmp_path / n).read_bytes() for n in ("convergence.csv", "summary.json")}
     for n in files:
         (tmp_path / n).unlink()
     r = subprocess.run(args, capture_output=True, text=True)
@@ -399,3 +403,30 @@ def test_bad_workers_leave_no_folder(tmp_path):
     with pytest.raises(ValueError, match="workers"):
         run_chain(ChainSettings(**TINY), tmp_path / "c", workers=0)
     assert not (tmp_path / "c").exists()
+
+
+def test_status_of_a_stopped_and_of_a_finished_chain(tmp_path):
+    """`reflexlib status` reads where each chain stands from its files (issue 12's progress)."""
+    from reflexlib.search import chain_status
+    runs = tmp_path / "results" / "normal" / "chains"
+    assert _interrupted(runs / "seed4_up") == 4           # 3 generations of 1.3, 1 of 1.4
+    st = chain_status(runs / "seed4_up")
+    assert st["state"] == "running or stopped" and st["trials_done"] == 4 * 6 and st["trials"] == 36
+    assert (st["target"], st["generation"]) == (1.4, 1)
+    conv = pd.read_csv(runs / "seed4_up" / "convergence.csv")
+    first = conv[conv.target == 1.3]
+    assert st["per_target"][1.3]["walking_fraction"] == pytest.approx(first.walking.mean())
+    assert st["walking_samples"] == round((conv.walking * 6).sum())
+    assert st["control_steps"] == conv.steps.sum() and st["trials_per_s"] > 0
+    run_chain(ChainSettings(**TINY), runs / "seed5_down", workers=1, stream=open(os.devnull, "w"))
+    assert chain_status(runs / "seed5_down")["state"] == "complete"
+    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(tmp_path / "results")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert any(l.startswith("normal/chains/seed4_up") and "running or stopped" in l and "24/36" in l
+               for l in lines), r.stdout
+    assert any(l.startswith("normal/chains/seed5_down") and "complete" in l for l in lines), r.stdout
+    assert "1.30 m/s:   3 generations" in r.stdout
+    assert subprocess.run([sys.executable, "-m", "reflexlib", "status", str(tmp_path / "none")],
+                          capture_output=True, text=True).returncode == 2

@@ -87,7 +87,7 @@ def test_a_new_condition_is_config_alone(snakemake, tmp_path):
                      "run: [normal, body90]\n")
     r = snakemake("-n", "--cores", "2", "--configfile", str(extra))
     assert r.returncode == 0, r.stderr
-    assert "results/body90/chains/seed1_up/dataset.parquet" in r.stdout
+    assert "results/body90/chains/seed1_up/summary.json" in r.stdout
     assert job_counts(r.stdout)["chain"] == 2 * 3 + 2
 
 
@@ -178,7 +178,7 @@ def test_given_modulators_skip_the_search(snakemake, tmp_path):
     assert c["modulator"] == 2 and c["gaits"] == 3
 
 
-SMOKE_CHAIN = "{out}/normal/chains/seed1_up/dataset.parquet"
+SMOKE_CHAIN = "{out}/normal/chains/seed1_up/summary.json"
 
 
 @pytest.mark.workflow
@@ -189,7 +189,7 @@ def test_forced_rerun_of_a_finished_chain_keeps_its_dataset(snakemake, tmp_path)
     r = snakemake(*args)
     assert r.returncode == 0, r.stderr[-3000:]
     folder = Path(target).parent
-    before = {n: (folder / n).read_bytes() for n in ("dataset.parquet", "convergence.csv")}
+    before = {n: (folder / n).read_bytes() for n in ("summary.json", "convergence.csv")}
     r = snakemake(*args[:1], "--forcerun", "chain", *args[1:])
     assert r.returncode == 0, r.stderr[-3000:]
     assert "rule chain" in r.stdout + r.stderr                    # it did run again

@@ -3,7 +3,9 @@
 
 rule chain:
     output:
-        dataset=f"{R}/{{cond}}/chains/seed{{seed}}_{{direction}}/dataset.parquet",
+        # the rows stay in the chain's parts/ (stored once, in git for the study); summary.json
+        # lists them with their hashes, and both files are written again by a rerun
+        summary=f"{R}/{{cond}}/chains/seed{{seed}}_{{direction}}/summary.json",
         convergence=f"{R}/{{cond}}/chains/seed{{seed}}_{{direction}}/convergence.csv",
     log:
         f"{R}/logs/chain_{{cond}}_seed{{seed}}_{{direction}}.log",
@@ -27,8 +29,8 @@ rule chain:
 
 rule dataset:
     input:
-        up=f"{R}/{{cond}}/chains/seed{{seed}}_up/dataset.parquet",
-        down=f"{R}/{{cond}}/chains/seed{{seed}}_down/dataset.parquet",
+        up=f"{R}/{{cond}}/chains/seed{{seed}}_up/summary.json",
+        down=f"{R}/{{cond}}/chains/seed{{seed}}_down/summary.json",
     output:
         f"{R}/{{cond}}/datasets/seed{{seed}}.parquet",
     log:

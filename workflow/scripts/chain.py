@@ -28,7 +28,7 @@ class Tee:
 def main(sm):
     cond = condition(sm.config, sm.wildcards.cond)
     settings = cond.chain_settings(int(sm.wildcards.seed), sm.wildcards.direction)
-    out = Path(sm.output.dataset).parent
+    out = Path(sm.output.summary).parent
     out.mkdir(parents=True, exist_ok=True)
     history = out / "chain.log"
     with open(sm.log[0], "a") as log, open(history, "a+") as own:

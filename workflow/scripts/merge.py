@@ -1,6 +1,10 @@
-"""Rule dataset: both chains of one seed merged into one dataset (protocol.md §1)."""
-import pandas as pd
+"""Rule dataset: both chains of one seed merged into one dataset (protocol.md §1).
+
+The merged table is a working copy (git-ignored): the rows are stored once, in the chains' parts.
+"""
+from pathlib import Path
+
+from reflexlib.search import read_dataset, write_parquet
 
 sm = snakemake  # noqa: F821
-ds = pd.concat([pd.read_parquet(sm.input.up), pd.read_parquet(sm.input.down)], ignore_index=True)
-ds.to_parquet(sm.output[0], index=False)
+write_parquet(read_dataset(Path(sm.input.up).parent, Path(sm.input.down).parent), sm.output[0])
