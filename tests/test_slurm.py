@@ -1,0 +1,239 @@
+"""The cluster profile on a real SLURM: the smoke study through ``--profile profiles/slurm`` (the
+executor plugin submitting real ``sbatch`` jobs to a single-node cluster with accounting, see
+``slurm_cluster.py``) gives the same products as a local smoke run made here from the same code;
+every job shows in ``sacct``; a chain job cancelled with ``scancel`` resumes from its checkpoint to
+the identical dataset, by running the workflow again and by the profile's ``retries``.
+
+Each run works in its own copy of the repository, so ``results/`` of the checkout is not touched.
+Skips, naming why, where a cluster cannot be started (not root, packages absent, a SLURM of the
+machine's own); ``.ci/run`` installs the packages.
+"""
+import collections
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+import slurm_cluster
+from test_workflow import job_counts
+
+pytestmark = pytest.mark.slurm
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+#: the chain and gait jobs get 2 cores: the profile's 8 do not fit this 2-CPU node
+CORES_PER_JOB = 2
+
+
+def _interrupt(*_):
+    raise KeyboardInterrupt
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    why = slurm_cluster.unavailable()
+    if why:
+        pytest.skip(f"SLURM cannot be started here: {why}")
+    pytest.importorskip("snakemake_executor_plugin_slurm")
+    # a SIGTERM (a CI timeout) unwinds through the teardown below instead of leaving daemons
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        with slurm_cluster.SlurmCluster(cpus=2) as c:
+            yield c
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def repo_copy(dest: Path) -> Path:
+    """The checkout's workflow and code without its venv, git data and results."""
+    shutil.copytree(ROOT, dest, ignore=shutil.ignore_patterns(
+        ".venv", ".git", "results", ".snakemake", "__pycache__", ".pytest_cache", "*.egg-info"))
+    return dest
+
+
+def through_slurm(c: slurm_cluster.SlurmCluster) -> list[str]:
+    """What a user of this cluster adds to ``--profile profiles/slurm``: partition, account and
+    cores per job (README, "Running on a cluster"), and quick status polling for a short run.
+    (On the command line these replace the profile's ``default-resources`` and ``set-*`` lists,
+    so all their entries are repeated.)"""
+    n = CORES_PER_JOB
+    return ["--profile", "profiles/slurm",
+            "--default-resources", f"slurm_partition={c.partition}", f"slurm_account={c.account}",
+            "runtime=60", "mem_mb=1000", "cpus_per_task=1",
+            "--set-threads", f"chain={n}", f"gaits={n}",
+            "--set-resources", f"chain:cpus_per_task={n}", f"gaits:cpus_per_task={n}",
+            "chain:mem_mb=2000", "gaits:mem_mb=2000",
+            "--slurm-init-seconds-before-status-checks", "1", "--seconds-between-status-checks", "2"]
+
+
+def snakemake(cwd: Path, *args: str, env=None, timeout=1800):
+    t0 = time.perf_counter()
+    r = subprocess.run(SNAKEMAKE + list(args), cwd=cwd, capture_output=True, text=True,
+                       timeout=timeout, env=env)
+    return r, time.perf_counter() - t0
+
+
+def rule_of(comment: str) -> str:
+    """The rule name in the plugin's job comment ``rule_<name>[_wildcards_<...>]``."""
+    assert comment.startswith("rule_"), comment
+    return comment[len("rule_"):].split("_wildcards_")[0]
+
+
+# -- the products of two runs ------------------------------------------------------------------
+
+#: files whose bytes differ from run to run by design (what they hold is compared elsewhere)
+NOT_COMPARED = {
+    "logs": "timestamps and progress rates",
+    "benchmarks": "measured durations",
+    "notebooks": "execution timestamps (their figures and tables are compared)",
+    "manifest.json": "date and measured durations",
+    "REPORT.md": "date and measured durations (its numbers come from tables/, compared)",
+    "checkpoint.pkl": "elapsed seconds (the chain's datasets are compared)",
+}
+
+
+def product_files(root: Path) -> set[str]:
+    return {p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file()}
+
+
+def differences(a: Path, b: Path) -> list[str]:
+    """Where two results trees differ: files present in one only, or with other content."""
+    fa, fb = product_files(a), product_files(b)
+    out = [f"only in {a.name if f in fa else b.name}: {f}" for f in sorted(fa ^ fb)]
+    for f in sorted(fa & fb):
+        parts = f.split("/")
+        if parts[0] in NOT_COMPARED or parts[-1] in NOT_COMPARED:
+            continue
+        pa, pb = a / f, b / f
+        if f.endswith(".parquet"):
+            same = pd.read_parquet(pa).equals(pd.read_parquet(pb))
+        elif parts[-1] == "convergence.csv":     # a chain's log; its "seconds" column is wall time
+            same = pd.read_csv(pa).drop(columns="seconds").equals(pd.read_csv(pb).drop(columns="seconds"))
+        else:
+            same = pa.read_bytes() == pb.read_bytes()
+        if not same:
+            out.append(f"differs: {f}")
+    return out
+
+
+def test_the_smoke_study_through_slurm_equals_a_local_run(cluster, tmp_path_factory):
+    base = tmp_path_factory.mktemp("smoke")
+    local, remote = repo_copy(base / "local"), repo_copy(base / "slurm")
+    args = ["--configfile", "profiles/smoke.yaml"]
+
+    r_local, t_local = snakemake(local, "--cores", "2", *args)
+    assert r_local.returncode == 0, (r_local.stdout + r_local.stderr)[-5000:]
+    before = {j["JobID"] for j in cluster.sacct("JobID")}
+    r, t_slurm = snakemake(remote, *through_slurm(cluster), *args, env=cluster.env)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-5000:]
+    print(f"\nsmoke study: local --cores 2 {t_local:.0f} s, through SLURM {t_slurm:.0f} s "
+          f"(ratio {t_slurm / t_local:.2f})")
+
+    # every job of the run, and no other, ran as a SLURM job of this account and partition
+    jobs = [j for j in cluster.sacct("JobID", "Comment", "State", "ExitCode", "Account", "Partition",
+                                     "AllocCPUS") if j["JobID"] not in before]
+    ran = collections.Counter(rule_of(j["Comment"]) for j in jobs)
+    planned = {k: v for k, v in job_counts(r.stdout + r.stderr).items() if k != "all"}
+    assert ran == planned
+    print(f"sacct: {len(jobs)} jobs ({dict(sorted(ran.items()))})")
+    for j in jobs:
+        assert (j["State"], j["ExitCode"]) == ("COMPLETED", "0:0"), j
+        assert (j["Account"], j["Partition"]) == (cluster.account, cluster.partition), j
+        if rule_of(j["Comment"]) in ("chain", "gaits"):
+            assert int(j["AllocCPUS"]) == CORES_PER_JOB, j
+
+    a, b = local / "results" / "smoke", remote / "results" / "smoke"
+    assert (b / "REPORT.md").exists() and len(product_files(b)) == len(product_files(a))
+    assert differences(a, b) == []
+
+
+# -- resumption under SLURM ------------------------------------------------------------------
+
+#: one chain long enough to be cancelled twice while it runs (2 targets x 15 generations x 8)
+RESUME_CONFIG = """\
+results: results/resume
+run: [normal]
+conditions:
+  normal:
+    seeds: [1]
+    chains: {up: [1.3, 1.4], down: [1.2, 1.1], step: 0.1}
+    generations: 15
+    popsize: 8
+    mu: 4
+"""
+CHAIN = "results/resume/normal/chains/seed1_up"
+LOG = "results/resume/logs/chain_normal_seed1_up.log"
+PROGRESS = re.compile(r"target (\d+\.\d+) gen +(\d+)/ *\d+ .*\((\d+)/(\d+)\)")
+
+
+def progress(repo: Path) -> list[tuple[float, int, int]]:
+    """(target, generation, trials done) of each generation line in the chain's log (all attempts)."""
+    p = repo / LOG
+    text = p.read_text() if p.exists() else ""
+    return [(float(m[1]), int(m[2]), int(m[3])) for m in PROGRESS.finditer(text)]
+
+
+def cancel_chain_when(c, repo: Path, proc: subprocess.Popen, reached, timeout=600) -> None:
+    """scancel the running chain job once its log shows ``reached(progress)``."""
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        assert proc.poll() is None, f"snakemake ended before the cancel:\n{proc.communicate()}"
+        if reached(progress(repo)):
+            running = [line.split() for line in c.run("squeue", "-h", "-t", "RUNNING", "-o",
+                                                      "%i %k").stdout.splitlines()]
+            ids = [i for i, comment in running if rule_of(comment) == "chain"]
+            assert len(ids) == 1, running
+            c.run("scancel", ids[0])
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"the chain did not reach the cancel point in {timeout} s: {progress(repo)}")
+
+
+def test_a_cancelled_chain_job_resumes_to_the_same_dataset(cluster, tmp_path_factory):
+    base = tmp_path_factory.mktemp("resume")
+    (base / "resume.yaml").write_text(RESUME_CONFIG)
+    args = ["--configfile", str(base / "resume.yaml"), f"{CHAIN}/dataset.parquet"]
+    local, remote = repo_copy(base / "local"), repo_copy(base / "slurm")
+    r, _ = snakemake(local, "--cores", "2", *args)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-5000:]
+    lam, G = 8, 15
+    before = {j["JobID"] for j in cluster.sacct("JobID")}
+
+    def start(*extra):
+        return subprocess.Popen(SNAKEMAKE + through_slurm(cluster) + list(extra) + args, cwd=remote,
+                                env=cluster.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True)
+
+    # 1. cancelled in the first target, no retry: the workflow fails; run it again
+    proc = start("--retries", "0")
+    cancel_chain_when(cluster, remote, proc, lambda p: len(p) >= 3)
+    out = proc.communicate(timeout=300)[0]
+    assert proc.returncode != 0, out[-3000:]
+    assert (remote / CHAIN / "checkpoint.pkl").exists() and not (remote / CHAIN / "dataset.parquet").exists()
+    at_cancel = len(progress(remote))
+    assert at_cancel < 2 * G
+
+    # 2. the run again, cancelled in the second target: the profile's retries resubmit it
+    proc = start()
+    cancel_chain_when(cluster, remote, proc,
+                      lambda p: len(p) >= at_cancel + 1 and p[-1][0] == 1.4 and p[-1][1] >= 3)
+    out = proc.communicate(timeout=900)[0]
+    assert proc.returncode == 0, out[-5000:]
+
+    # three attempts, each continuing from the last checkpoint: trials done only rise, through
+    # both cancels, to the chain's total (a restart would go back to one generation's worth).
+    # A cancel between a checkpoint and its log line loses that line, not the generation.
+    done = [d for _, _, d in progress(remote)]
+    assert all(b > a for a, b in zip(done, done[1:])) and done[-1] == 2 * G * lam, done
+    assert len(done) >= 2 * G - 2, done
+    states = [j["State"].split()[0] for j in cluster.sacct("JobID", "Comment", "State")
+              if j["JobID"] not in before and rule_of(j["Comment"]) == "chain"]
+    assert states == ["CANCELLED", "CANCELLED", "COMPLETED"], states
+    assert differences(local / CHAIN, remote / CHAIN) == []
+    assert (remote / CHAIN / "dataset.parquet").exists()
