@@ -17,6 +17,7 @@ environment to use it is printed (``SLURM_CONF``).
 """
 from __future__ import annotations
 
+import ctypes
 import os
 import pwd
 import shutil
@@ -71,6 +72,15 @@ def unavailable() -> str | None:
 def _stale_link(path: Path) -> bool:
     """A symlink left by a cluster of ours that was not torn down (its target is gone)."""
     return path.is_symlink() and not path.exists() and "reflexlib-slurm-" in os.readlink(path)
+
+
+def _die_with_parent() -> None:
+    """In a daemon's child before exec: SIGTERM when the test process dies, even by SIGKILL
+    (Linux prctl PR_SET_PDEATHSIG; mariadbd drops it when it switches to the mysql user)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
 
 
 def _which(name: str) -> str:
@@ -151,7 +161,7 @@ class SlurmCluster:
     def _start(self, name: str, argv: list[str], log: str) -> None:
         out = open(self.base / "log" / f"{name}.out", "wb")
         self.procs[name] = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, env=self.env,
-                                            stdin=subprocess.DEVNULL)
+                                            stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
         self._logs[name] = [self.base / "log" / f"{name}.out"] + ([self.base / log] if log else [])
 
     def _wait(self, name: str, ready, timeout: float = 60.0) -> None:
@@ -272,13 +282,19 @@ class SlurmCluster:
         return [dict(zip(fields, line.split("|"))) for line in r.stdout.splitlines() if line]
 
 
+def interrupt(*_):
+    """A signal handler that unwinds like Ctrl-C (so that the cluster is torn down)."""
+    raise KeyboardInterrupt
+
+
 if __name__ == "__main__":
+    signal.signal(signal.SIGTERM, interrupt)
     why = unavailable()
     if why:
         raise SystemExit(f"cannot start a SLURM cluster: {why}")
     with SlurmCluster(keep=False) as c:
         print(f"SLURM cluster up; partition {c.partition}, account {c.account}; use\n"
-              f"  export SLURM_CONF={c.conf}\nCtrl-C stops it.", flush=True)
+              f"  export SLURM_CONF={c.conf}\nCtrl-C (or SIGTERM) stops it.", flush=True)
         try:
             signal.pause()
         except KeyboardInterrupt:

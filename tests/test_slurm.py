@@ -31,10 +31,6 @@ SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 CORES_PER_JOB = 2
 
 
-def _interrupt(*_):
-    raise KeyboardInterrupt
-
-
 @pytest.fixture(scope="module")
 def cluster():
     why = slurm_cluster.unavailable()
@@ -42,7 +38,7 @@ def cluster():
         pytest.skip(f"SLURM cannot be started here: {why}")
     pytest.importorskip("snakemake_executor_plugin_slurm")
     # a SIGTERM (a CI timeout) unwinds through the teardown below instead of leaving daemons
-    previous = signal.signal(signal.SIGTERM, _interrupt)
+    previous = signal.signal(signal.SIGTERM, slurm_cluster.interrupt)
     try:
         with slurm_cluster.SlurmCluster(cpus=2) as c:
             yield c
@@ -155,7 +151,7 @@ def test_the_smoke_study_through_slurm_equals_a_local_run(cluster, tmp_path_fact
 
 # -- resumption under SLURM ------------------------------------------------------------------
 
-#: one chain long enough to be cancelled twice while it runs (2 targets x 15 generations x 8)
+#: one chain long enough to be cancelled twice while it runs (2 targets x 10 generations x 8)
 RESUME_CONFIG = """\
 results: results/resume
 run: [normal]
@@ -163,7 +159,7 @@ conditions:
   normal:
     seeds: [1]
     chains: {up: [1.3, 1.4], down: [1.2, 1.1], step: 0.1}
-    generations: 15
+    generations: 10
     popsize: 8
     mu: 4
 """
@@ -173,7 +169,8 @@ PROGRESS = re.compile(r"target (\d+\.\d+) gen +(\d+)/ *\d+ .*\((\d+)/(\d+)\)")
 
 
 def progress(repo: Path) -> list[tuple[float, int, int]]:
-    """(target, generation, trials done) of each generation line in the chain's log (all attempts)."""
+    """(target, generation, trials done) of each generation line in the chain's log (Snakemake
+    empties the log when a job starts, so these are the current attempt's)."""
     p = repo / LOG
     text = p.read_text() if p.exists() else ""
     return [(float(m[1]), int(m[2]), int(m[3])) for m in PROGRESS.finditer(text)]
@@ -198,40 +195,56 @@ def cancel_chain_when(c, repo: Path, proc: subprocess.Popen, reached, timeout=60
 def test_a_cancelled_chain_job_resumes_to_the_same_dataset(cluster, tmp_path_factory):
     base = tmp_path_factory.mktemp("resume")
     (base / "resume.yaml").write_text(RESUME_CONFIG)
-    args = ["--configfile", str(base / "resume.yaml"), f"{CHAIN}/dataset.parquet"]
+    args = [f"{CHAIN}/dataset.parquet", "--configfile", str(base / "resume.yaml")]
     local, remote = repo_copy(base / "local"), repo_copy(base / "slurm")
-    r, _ = snakemake(local, "--cores", "2", *args)
+    r, t_local = snakemake(local, "--cores", "2", *args)
     assert r.returncode == 0, (r.stdout + r.stderr)[-5000:]
-    lam, G = 8, 15
+    lam, G = 8, 10
     before = {j["JobID"] for j in cluster.sacct("JobID")}
 
     def start(*extra):
+        nonlocal t0
+        t0 = time.perf_counter()
         return subprocess.Popen(SNAKEMAKE + through_slurm(cluster) + list(extra) + args, cwd=remote,
                                 env=cluster.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True)
 
-    # 1. cancelled in the first target, no retry: the workflow fails; run it again
-    proc = start("--retries", "0")
-    cancel_chain_when(cluster, remote, proc, lambda p: len(p) >= 3)
-    out = proc.communicate(timeout=300)[0]
-    assert proc.returncode != 0, out[-3000:]
-    assert (remote / CHAIN / "checkpoint.pkl").exists() and not (remote / CHAIN / "dataset.parquet").exists()
-    at_cancel = len(progress(remote))
-    assert at_cancel < 2 * G
+    proc, t0 = None, 0.0
+    try:
+        # 1. cancelled in the first target, no retry: the workflow fails; run it again
+        proc = start("--retries", "0")
+        cancel_chain_when(cluster, remote, proc, lambda p: len(p) >= 3)
+        out = proc.communicate(timeout=600)[0]
+        t_first = time.perf_counter() - t0
+        assert proc.returncode != 0, out[-3000:]
+        assert (remote / CHAIN / "checkpoint.pkl").exists()
+        assert not (remote / CHAIN / "dataset.parquet").exists()
+        first = [d for _, _, d in progress(remote)]
+        assert first[0] == lam and len(first) < 2 * G, first       # started afresh, stopped early
 
-    # 2. the run again, cancelled in the second target: the profile's retries resubmit it
-    proc = start()
-    cancel_chain_when(cluster, remote, proc,
-                      lambda p: len(p) >= at_cancel + 1 and p[-1][0] == 1.4 and p[-1][1] >= 3)
-    out = proc.communicate(timeout=900)[0]
-    assert proc.returncode == 0, out[-5000:]
+        # 2. the run again, cancelled in the second target: the profile's retries resubmit it
+        proc = start()
+        cancel_chain_when(cluster, remote, proc, lambda p: p and p[-1][0] == 1.4 and p[-1][1] >= 3)
+        second = [d for _, _, d in progress(remote)]                # up to the cancel, at least
+        out = proc.communicate(timeout=900)[0]
+        t_second = time.perf_counter() - t0
+        assert proc.returncode == 0, out[-5000:]
+    finally:
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.communicate()
 
-    # three attempts, each continuing from the last checkpoint: trials done only rise, through
-    # both cancels, to the chain's total (a restart would go back to one generation's worth).
-    # A cancel between a checkpoint and its log line loses that line, not the generation.
-    done = [d for _, _, d in progress(remote)]
-    assert all(b > a for a, b in zip(done, done[1:])) and done[-1] == 2 * G * lam, done
-    assert len(done) >= 2 * G - 2, done
+    # each attempt took up where the previous one's last checkpoint left it (a restart would
+    # begin again at one generation's worth of trials): the run again went on right after the
+    # last generation attempt 1 logged, the retry after (at least) where attempt 2 was cancelled
+    third = [d for _, _, d in progress(remote)]
+    assert second[0] == first[-1] + lam, (first, second)
+    assert third[0] > second[-1] and third[-1] == 2 * G * lam, (second, third)
+    for attempt in (first, second, third):
+        assert all(b - a == lam for a, b in zip(attempt, attempt[1:])), attempt
+    print(f"\nresumption: local chain {t_local:.0f} s; through SLURM, run cancelled {t_first:.0f} s, "
+          f"run again (cancelled, retried) {t_second:.0f} s; trials done at the starts of the three "
+          f"attempts {first[0]}, {second[0]}, {third[0]} of {2 * G * lam}")
     states = [j["State"].split()[0] for j in cluster.sacct("JobID", "Comment", "State")
               if j["JobID"] not in before and rule_of(j["Comment"]) == "chain"]
     assert states == ["CANCELLED", "CANCELLED", "COMPLETED"], states

@@ -5,6 +5,9 @@ executor: slurm
 jobs: 100
 latency-wait: 60
 retries: 1                       # a chain that hit its time limit resumes from its checkpoint
+# Job states from squeue: the plugin (2.8.0) reads sacct's "CANCELLED by <uid>" as still running,
+# so a job cancelled with scancel (or by an administrator) would stall the workflow for ever.
+slurm-status-command: squeue
 default-resources:
   slurm_partition: "compute"     # your partition
   slurm_account: ""              # your account, if the cluster needs one
