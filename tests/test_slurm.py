@@ -21,7 +21,6 @@ import pandas as pd
 import pytest
 
 import slurm_cluster
-from test_workflow import job_counts
 
 pytestmark = pytest.mark.slurm
 
@@ -75,6 +74,18 @@ def snakemake(cwd: Path, *args: str, env=None, timeout=1800):
     return r, time.perf_counter() - t0
 
 
+def job_stats(out: str) -> dict[str, int]:
+    """Jobs per rule from the "Job stats:" table Snakemake prints when it starts."""
+    lines = out.splitlines()
+    rows = {}
+    for line in lines[lines.index("Job stats:") + 3:]:      # after the header and its rule
+        name, count = line.split()
+        if name == "total":
+            return rows
+        rows[name] = int(count)
+    raise AssertionError("no total in Snakemake's job stats")
+
+
 def rule_of(comment: str) -> str:
     """The rule name in the plugin's job comment ``rule_<name>[_wildcards_<...>]``."""
     assert comment.startswith("rule_"), comment
@@ -94,6 +105,9 @@ NOT_COMPARED = {
 }
 
 
+PDF_DATE = re.compile(rb"/CreationDate \(D:[^)]*\)")
+
+
 def product_files(root: Path) -> set[str]:
     return {p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file()}
 
@@ -101,7 +115,7 @@ def product_files(root: Path) -> set[str]:
 def differences(a: Path, b: Path) -> list[str]:
     """Where two results trees differ: files present in one only, or with other content."""
     fa, fb = product_files(a), product_files(b)
-    out = [f"only in {a.name if f in fa else b.name}: {f}" for f in sorted(fa ^ fb)]
+    out = [f"only in {a if f in fa else b}: {f}" for f in sorted(fa ^ fb)]
     for f in sorted(fa & fb):
         parts = f.split("/")
         if parts[0] in NOT_COMPARED or parts[-1] in NOT_COMPARED:
@@ -111,6 +125,8 @@ def differences(a: Path, b: Path) -> list[str]:
             same = pd.read_parquet(pa).equals(pd.read_parquet(pb))
         elif parts[-1] == "convergence.csv":     # a chain's log; its "seconds" column is wall time
             same = pd.read_csv(pa).drop(columns="seconds").equals(pd.read_csv(pb).drop(columns="seconds"))
+        elif f.endswith(".pdf"):                 # matplotlib stamps the time of writing
+            same = PDF_DATE.sub(b"", pa.read_bytes()) == PDF_DATE.sub(b"", pb.read_bytes())
         else:
             same = pa.read_bytes() == pb.read_bytes()
         if not same:
@@ -135,7 +151,7 @@ def test_the_smoke_study_through_slurm_equals_a_local_run(cluster, tmp_path_fact
     jobs = [j for j in cluster.sacct("JobID", "Comment", "State", "ExitCode", "Account", "Partition",
                                      "AllocCPUS") if j["JobID"] not in before]
     ran = collections.Counter(rule_of(j["Comment"]) for j in jobs)
-    planned = {k: v for k, v in job_counts(r.stdout + r.stderr).items() if k != "all"}
+    planned = {k: v for k, v in job_stats(r.stdout + r.stderr).items() if k != "all"}   # local
     assert ran == planned
     print(f"sacct: {len(jobs)} jobs ({dict(sorted(ran.items()))})")
     for j in jobs:
@@ -146,7 +162,8 @@ def test_the_smoke_study_through_slurm_equals_a_local_run(cluster, tmp_path_fact
 
     a, b = local / "results" / "smoke", remote / "results" / "smoke"
     assert (b / "REPORT.md").exists() and len(product_files(b)) == len(product_files(a))
-    assert differences(a, b) == []
+    diff = differences(a, b)
+    assert not diff, "\n".join(diff)
 
 
 # -- resumption under SLURM ------------------------------------------------------------------
@@ -248,5 +265,6 @@ def test_a_cancelled_chain_job_resumes_to_the_same_dataset(cluster, tmp_path_fac
     states = [j["State"].split()[0] for j in cluster.sacct("JobID", "Comment", "State")
               if j["JobID"] not in before and rule_of(j["Comment"]) == "chain"]
     assert states == ["CANCELLED", "CANCELLED", "COMPLETED"], states
-    assert differences(local / CHAIN, remote / CHAIN) == []
+    diff = differences(local / CHAIN, remote / CHAIN)
+    assert not diff, "\n".join(diff)
     assert (remote / CHAIN / "dataset.parquet").exists()
