@@ -56,11 +56,10 @@ def unavailable() -> str | None:
     missing = [p for p in PROGRAMS if shutil.which(p) is None and not Path("/usr/sbin", p).exists()]
     if missing:
         return f"missing {', '.join(missing)} (apt-get install {PACKAGES})"
-    for user in ("mysql",):
-        try:
-            pwd.getpwnam(user)
-        except KeyError:
-            return f"no system user {user!r} (apt-get install {PACKAGES})"
+    try:
+        pwd.getpwnam("mysql")
+    except KeyError:
+        return f"no system user 'mysql' (apt-get install {PACKAGES})"
     if SYSTEM_CONF.exists() or (SYSTEM_CONF.is_symlink() and not _stale_link(SYSTEM_CONF)):
         return f"{SYSTEM_CONF} exists: this machine has its own SLURM configuration, not touched"
     busy = [f"{name} {port}" for name, port in PORTS.items() if _port_in_use(port)]
@@ -93,7 +92,8 @@ class ClusterError(RuntimeError):
 
 class SlurmCluster:
     """``with SlurmCluster() as c:`` starts the cluster, ``c.env`` is the environment for clients
-    and for snakemake; leaving the block stops every daemon and removes the directory."""
+    and for snakemake; leaving the block stops every daemon and removes the directory (kept with
+    ``keep=True``, for its logs)."""
 
     def __init__(self, *, cpus: int = 2, partition: str = "compute", account: str = "reflexlib",
                  name: str = "reflexlib", keep: bool = False):
@@ -247,11 +247,14 @@ class SlurmCluster:
 
     def stop(self) -> None:
         """Cancel every job, stop the daemons (newest first) by pid, remove what was written."""
-        if "slurmctld" in self.procs and self.procs["slurmctld"].poll() is None:
-            self.run("scancel", "--full", "--user", "root", check=False)
-            t0 = time.time()
-            while time.time() - t0 < 30 and self.run("squeue", "-h", check=False).stdout.strip():
-                time.sleep(0.5)
+        try:
+            if "slurmctld" in self.procs and self.procs["slurmctld"].poll() is None:
+                self.run("scancel", "--full", "--user", "root", check=False)
+                t0 = time.time()
+                while time.time() - t0 < 30 and self.run("squeue", "-h", check=False).stdout.strip():
+                    time.sleep(0.5)
+        except subprocess.TimeoutExpired:
+            pass                                 # the daemons are stopped below all the same
         for name in reversed(list(self.procs)):
             p = self.procs[name]
             if p.poll() is None:

@@ -67,7 +67,7 @@ def through_slurm(c: slurm_cluster.SlurmCluster) -> list[str]:
             "--slurm-init-seconds-before-status-checks", "1", "--seconds-between-status-checks", "2"]
 
 
-def snakemake(cwd: Path, *args: str, env=None, timeout=1800):
+def snakemake(cwd: Path, *args: str, env=None, timeout=1200):
     t0 = time.perf_counter()
     r = subprocess.run(SNAKEMAKE + list(args), cwd=cwd, capture_output=True, text=True,
                        timeout=timeout, env=env)
@@ -78,7 +78,7 @@ def job_stats(out: str) -> dict[str, int]:
     """Jobs per rule from the "Job stats:" table Snakemake prints when it starts."""
     lines = out.splitlines()
     rows = {}
-    for line in lines[lines.index("Job stats:") + 3:]:      # after the header and its rule
+    for line in lines[lines.index("Job stats:") + 3:]:      # after "job count" and its dashes
         name, count = line.split()
         if name == "total":
             return rows
@@ -151,7 +151,8 @@ def test_the_smoke_study_through_slurm_equals_a_local_run(cluster, tmp_path_fact
     jobs = [j for j in cluster.sacct("JobID", "Comment", "State", "ExitCode", "Account", "Partition",
                                      "AllocCPUS") if j["JobID"] not in before]
     ran = collections.Counter(rule_of(j["Comment"]) for j in jobs)
-    planned = {k: v for k, v in job_stats(r.stdout + r.stderr).items() if k != "all"}   # local
+    # (the target rule "all" runs in the submitting Snakemake, not as a job)
+    planned = {k: v for k, v in job_stats(r.stdout + r.stderr).items() if k != "all"}
     assert ran == planned
     print(f"sacct: {len(jobs)} jobs ({dict(sorted(ran.items()))})")
     for j in jobs:
@@ -193,7 +194,7 @@ def progress(repo: Path) -> list[tuple[float, int, int]]:
     return [(float(m[1]), int(m[2]), int(m[3])) for m in PROGRESS.finditer(text)]
 
 
-def cancel_chain_when(c, repo: Path, proc: subprocess.Popen, reached, timeout=600) -> None:
+def cancel_chain_when(c, repo: Path, proc: subprocess.Popen, reached, timeout=300) -> None:
     """scancel the running chain job once its log shows ``reached(progress)``."""
     t0 = time.time()
     while time.time() - t0 < timeout:
@@ -206,7 +207,9 @@ def cancel_chain_when(c, repo: Path, proc: subprocess.Popen, reached, timeout=60
             c.run("scancel", ids[0])
             return
         time.sleep(0.2)
-    raise AssertionError(f"the chain did not reach the cancel point in {timeout} s: {progress(repo)}")
+    log = (repo / LOG).read_text()[-2000:] if (repo / LOG).exists() else "(no log)"
+    raise AssertionError(f"the chain did not reach the cancel point in {timeout} s: {progress(repo)}"
+                         f"\n{LOG}:\n{log}")
 
 
 def test_a_cancelled_chain_job_resumes_to_the_same_dataset(cluster, tmp_path_factory):
