@@ -9,6 +9,7 @@ Skips, naming why, where a cluster cannot be started (not root, packages absent,
 machine's own); ``.ci/run`` installs the packages.
 """
 import collections
+import json
 import re
 import shutil
 import signal
@@ -102,6 +103,7 @@ NOT_COMPARED = {
     "manifest.json": "date and measured durations",
     "REPORT.md": "date and measured durations (its numbers come from tables/, compared)",
     "checkpoint.pkl": "elapsed seconds (the chain's datasets are compared)",
+    "chain.log": "progress lines with rates and times",
 }
 
 
@@ -125,6 +127,9 @@ def differences(a: Path, b: Path) -> list[str]:
             same = pd.read_parquet(pa).equals(pd.read_parquet(pb))
         elif parts[-1] == "convergence.csv":     # a chain's log; its "seconds" column is wall time
             same = pd.read_csv(pa).drop(columns="seconds").equals(pd.read_csv(pb).drop(columns="seconds"))
+        elif parts[-1] == "summary.json":        # a finished chain; "wall_seconds" is wall time
+            ja, jb = (json.loads(p.read_text()) for p in (pa, pb))
+            same = {**ja, "wall_seconds": 0} == {**jb, "wall_seconds": 0}
         elif f.endswith(".pdf"):                 # matplotlib stamps the time of writing
             same = PDF_DATE.sub(b"", pa.read_bytes()) == PDF_DATE.sub(b"", pb.read_bytes())
         else:
@@ -215,7 +220,7 @@ def cancel_chain_when(c, repo: Path, proc: subprocess.Popen, reached, timeout=30
 def test_a_cancelled_chain_job_resumes_to_the_same_dataset(cluster, tmp_path_factory):
     base = tmp_path_factory.mktemp("resume")
     (base / "resume.yaml").write_text(RESUME_CONFIG)
-    args = [f"{CHAIN}/dataset.parquet", "--configfile", str(base / "resume.yaml")]
+    args = [f"{CHAIN}/summary.json", "--configfile", str(base / "resume.yaml")]
     local, remote = repo_copy(base / "local"), repo_copy(base / "slurm")
     r, t_local = snakemake(local, "--cores", "2", *args)
     assert r.returncode == 0, (r.stdout + r.stderr)[-5000:]
@@ -238,7 +243,7 @@ def test_a_cancelled_chain_job_resumes_to_the_same_dataset(cluster, tmp_path_fac
         t_first = time.perf_counter() - t0
         assert proc.returncode != 0, out[-3000:]
         assert (remote / CHAIN / "checkpoint.pkl").exists()
-        assert not (remote / CHAIN / "dataset.parquet").exists()
+        assert not (remote / CHAIN / "summary.json").exists()
         first = [d for _, _, d in progress(remote)]
         assert first[0] == lam and len(first) < 2 * G, first       # started afresh, stopped early
 
@@ -270,4 +275,4 @@ def test_a_cancelled_chain_job_resumes_to_the_same_dataset(cluster, tmp_path_fac
     assert states == ["CANCELLED", "CANCELLED", "COMPLETED"], states
     diff = differences(local / CHAIN, remote / CHAIN)
     assert not diff, "\n".join(diff)
-    assert (remote / CHAIN / "dataset.parquet").exists()
+    assert (remote / CHAIN / "summary.json").exists()
