@@ -138,8 +138,9 @@ def _library_error(e: Exception) -> bool:
 
 def cmd_status(args) -> int:
     """One line per chain folder (``<results>/<condition>/chains/*`` and one run level deeper),
-    then each chain's walking fraction per target; the ETA assumes the chains run one after
-    another at their own measured rate (an upper bound when several run at once)."""
+    then each chain's walking fraction per target, then the study's remaining time: all remaining
+    trials over the sum of the unfinished chains' measured rates (the chains running together, as
+    they were measured)."""
     from pathlib import Path
     from .search import chain_status
     root = Path(args.results)
@@ -149,14 +150,16 @@ def cmd_status(args) -> int:
     if not folders:
         print(f"no chains under {root}")
         return 0
-    eta = 0.0
+    remaining, rate = 0, 0.0
     for f in folders:
         st = chain_status(f)
         name = str(f.relative_to(root))
         if st["state"] == "not started":
             print(f"{name:40s} not started")
             continue
-        eta += 0 if st["eta_s"] != st["eta_s"] else st["eta_s"]
+        if st["state"] != "complete" and st["trials_per_s"] == st["trials_per_s"]:
+            remaining += st["trials"] - st["trials_done"]
+            rate += st["trials_per_s"]
         print(f"{name:40s} {st['state']:18s} {st['trials_done']:6d}/{st['trials']} trials, "
               f"target {st['target']:.2f} gen {st['generation']}, {st['walking_samples']} walking, "
               f"{st['trials_per_s']:.2f} trials/s, ETA {st['eta_s'] / 3600:.1f} h")
@@ -164,7 +167,9 @@ def cmd_status(args) -> int:
             first = "-" if d["first_walker"] is None else d["first_walker"]
             print(f"    {t:.2f} m/s: {d['generations']:3d} generations, walking {d['walking_fraction']:6.1%}, "
                   f"first walker in generation {first}")
-    print(f"remaining chain time at the measured rates: {eta / 3600:.1f} h")
+    if rate > 0:
+        print(f"remaining: {remaining} trials; {remaining / rate / 3600:.1f} h at the chains' "
+              f"measured rates together ({rate:.2f} trials/s)")
     return 0
 
 

@@ -104,6 +104,7 @@ NOT_COMPARED = {
     "REPORT.md": "date and measured durations (its numbers come from tables/, compared)",
     "checkpoint.pkl": "elapsed seconds (the chain's datasets are compared)",
     "chain.log": "progress lines with rates and times",
+    "lock": "the last writer's pid, host and start time",
 }
 
 
