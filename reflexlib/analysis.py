@@ -3,7 +3,7 @@
 Pure functions over plain tables; no simulation here (protocol.md §3–§4). Gait results are tables
 with columns ``target, steady, speed, cot`` (one row per generated gait) plus key columns such as
 ``A``, ``param`` or ``dataset``. Per-step traces are DataFrames with the columns of
-:data:`reflexlib.sim.TRACE_COLUMNS` (``time``, ``x``, ``stance_r``, ``hip_r``, ``grf_z_r``,
+:data:`reflexlib.trace.TRACE_COLUMNS` (``time``, ``x``, ``stance_r``, ``hip_r``, ``grf_z_r``,
 ``u_HFL_r``, ``power_HFL_r``, ...).
 
 Conventions (the published scripts', published_numbers.md, unless said otherwise):

@@ -25,7 +25,7 @@ from numba import njit
 
 from . import params as P
 from .parallel import process_pool
-from .sim import PHYSICS_PER_CONTROL, _mj_step
+from .sim import N_MUSCLES, PHYSICS_PER_CONTROL, mj_step
 from .trial import Setup, evaluate, walker_for
 
 
@@ -35,13 +35,13 @@ def _replay(mptr, dptr, ctrl, controls):
         for i in range(controls.shape[1]):
             ctrl[i] = controls[t, i]
         for _ in range(PHYSICS_PER_CONTROL):
-            _mj_step(mptr, dptr)
+            mj_step(mptr, dptr)
 
 
 def recorded_controls(w, T=5000) -> np.ndarray:
     """The stimulations of the reference-gait trial, one row per control step."""
     w.reset(P.REFERENCE_GAIT)
-    out = np.zeros((T, 16))
+    out = np.zeros((T, N_MUSCLES))
     for t in range(T):
         w.step(P.REFERENCE_GAIT)
         out[t] = w.u

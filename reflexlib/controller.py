@@ -3,9 +3,10 @@
 Everything per leg is written once and applied to the right leg, then the left. The functions are
 compiled with numba and work on plain arrays:
 
-* an *observation* is a float64 row of length :data:`NOBS`: for each leg (right block at 0, left
-  at :data:`LEG`) the normalised forces F (8), the muscle-tendon lengths l (8), θ_h, θ̇_h, θ_k,
-  θ̇_k; then the shared θ_t, θ̇_t, d and v_x;
+* an *observation* is a float64 row of length :data:`NOBS` laid out by :data:`LEG_OBSERVATION`
+  and :data:`SHARED_OBSERVATION`: for each leg (right block at 0, left at :data:`LEG`) the
+  normalised forces F (8), the muscle-tendon lengths l (8), θ_h, θ̇_h, θ_k, θ̇_k; then the shared
+  θ_t, θ̇_t, d and v_x;
 * the *history* is a ring buffer ``hist`` of shape (H, NOBS) with the newest observation at row
   ``head``; ``X[k]`` of the spec, the value k control steps before the newest, is
   ``hist[(head - k) % H]``;
@@ -20,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .muscles import LEGS, MUSCLES, N_LEG_MUSCLES
 from .params import NAMES
 
 # ---- parameter indices (published order; checked against params.NAMES below) -----------------
@@ -38,20 +40,32 @@ assert all(_local[n] == i for i, n in enumerate(NAMES)), "controller indices out
 del _local
 
 # ---- observation layout -----------------------------------------------------------------------
-HFL, GLU, VAS, SOL, GAS, TA, HAM, RF = range(8)   # muscle order within a leg
-NMUS = 8
-OF = 0        # normalised forces F_m, 8 values
-OL = 8        # muscle-tendon lengths l_m, 8 values
-OTH = 16      # hip angle θ_h
-ODH = 17      # hip velocity θ̇_h
-OTK = 18      # mapped knee angle θ_k (π = straight)
-ODK = 19      # knee velocity θ̇_k (raw qvel)
-LEG = 20      # size of one leg's block; the left leg starts at LEG
-OTT = 40      # torso angle θ_t
-ODT = 41      # torso velocity θ̇_t
-OD = 42       # SIMBICON distance d
-OVX = 43      # pelvis forward velocity v_x
-NOBS = 44
+#: Muscle order within a leg (the actuator order of reflexlib.muscles).
+HFL, GLU, VAS, SOL, GAS, TA, HAM, RF = (MUSCLES.index(m) for m in ("HFL", "GLU", "VAS", "SOL", "GAS",
+                                                                   "TA", "HAM", "RF"))
+NMUS = N_LEG_MUSCLES
+#: One leg's block of the observation, (entry, number of values) in order: the normalised forces
+#: F_m and the muscle-tendon lengths l_m of its muscles, θ_h, θ̇_h, the mapped knee angle θ_k
+#: (π = straight) and the knee velocity θ̇_k (raw qvel). The legs' blocks come first (right leg at
+#: 0, left at LEG), then the shared entries θ_t, θ̇_t, the SIMBICON distance d and the pelvis v_x.
+LEG_OBSERVATION = (("F", NMUS), ("l", NMUS), ("theta_h", 1), ("dtheta_h", 1), ("theta_k", 1),
+                   ("dtheta_k", 1))
+SHARED_OBSERVATION = (("theta_t", 1), ("dtheta_t", 1), ("d", 1), ("v_x", 1))
+
+
+def _offsets(entries, start=0):
+    out, k = {}, start
+    for name, n in entries:
+        out[name] = k
+        k += n
+    return out, k
+
+
+_leg, LEG = _offsets(LEG_OBSERVATION)                     # LEG: size of one leg's block
+OF, OL, OTH, ODH, OTK, ODK = (_leg[n] for n, _ in LEG_OBSERVATION)
+_shared, NOBS = _offsets(SHARED_OBSERVATION, len(LEGS) * LEG)
+OTT, ODT, OD, OVX = (_shared[n] for n, _ in SHARED_OBSERVATION)
+del _leg, _shared
 
 #: Default delays in control steps (long, medium, short): 20, 10 and 5 ms.
 DELAYS = (4, 2, 1)

@@ -9,13 +9,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["RADIUS", "LAMBDA", "DENSITY", "muscle_masses", "metabolic_rate", "cost_of_transport",
+from .muscles import LAMBDA, RADIUS
+
+__all__ = ["RADIUS", "LAMBDA", "DENSITY", "muscle_masses", "metabolic_rate", "cost_of_transport", "cot",
            "f_a", "f_m", "g_length"]
 
-#: Muscle radii r_i (m), actuator order HFL, GLU, VAS, SOL, GAS, TA, HAM, RF.
-RADIUS = np.array([0.0364, 0.0295, 0.0444, 0.0258, 0.0146, 0.0142, 0.0303, 0.0163])
-#: Type I fibre fractions λ_i.
-LAMBDA = np.array([0.50, 0.50, 0.50, 0.81, 0.54, 0.70, 0.44, 0.423])
+# Muscle radii r_i (m) and type I fibre fractions λ_i, one leg in actuator order: columns of the
+# muscle table (reflexlib.muscles).
 #: Muscle density ρ (kg/m³).
 DENSITY = 1016.0
 BASAL = 1.51          # W/kg
@@ -74,7 +74,16 @@ def metabolic_rate(u, force, length, velocity, fmax, l0, mass, lam, body_mass, r
     return total + BASAL * body_mass
 
 
-def cost_of_transport(energy: float, distance: float, body_mass: float) -> float:
-    """CoT = E / (|x| · 9.8 · M_body); inf for zero distance."""
+@njit(cache=True)
+def cot(energy, distance, body_mass):
+    """CoT = E / (|x| · 9.8 · M_body) (objective.md), compiled (the loops of reflexlib.gait call
+    it too); inf for zero distance."""
     d = abs(distance)
-    return float(energy / (d * GRAVITY * body_mass)) if d > 0 else float("inf")
+    if d > 0:
+        return energy / (d * GRAVITY * body_mass)
+    return np.inf
+
+
+def cost_of_transport(energy: float, distance: float, body_mass: float) -> float:
+    """CoT = E / (|x| · 9.8 · M_body) as a Python float (:func:`cot`); inf for zero distance."""
+    return float(cot(float(energy), float(distance), float(body_mass)))

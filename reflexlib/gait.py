@@ -8,7 +8,7 @@ measurement from 20 + r, steady at 50 + r), up to ``retries`` times, as the publ
 were produced (protocol.md §3 "Retry with a shifted window"); each draw is seeded from (the
 protocol's seed, v_tar, attempt). Every number of the protocol is a field of :class:`GaitProtocol`. *Speed control* is the same machinery with a
 scheduled target (Fig 9). Both run without noise, in one compiled loop, and can return per-step
-traces as a DataFrame (columns :data:`reflexlib.sim.TRACE_COLUMNS`).
+traces as a DataFrame (columns :data:`reflexlib.trace.TRACE_COLUMNS`).
 """
 from __future__ import annotations
 
@@ -27,20 +27,19 @@ from numba import njit
 
 from . import params as P
 from .parallel import process_pool
-from .energy import GRAVITY
+from .energy import cot as cost_of_transport
 from .fingerprint import physics_fingerprint, source_hash
-from .sim import (CONTROL_DT, FALL_REASONS, ID_ROOTX_Q, ID_ROOTX_V, N_TRACE, S_TOUCH,
-                  TRACE_COLUMNS, control_step, record_vx, stopped, write_trace)
+from .sim import (CONTROL_DT, FALL_NONE, FALL_REASONS, FALL_STOPPED, N_MUSCLES, STOP_SPEED,
+                  STOP_WINDOW, control_step, record_vx, stopped, write_trace)
+from .trace import N_TRACE, TRACE_COLUMNS
 from .trial import REFERENCE_VECTORS, Setup, walker_for
 
-#: The stop rule of objective.md (used by speed control): |mean v_x of the previous 700 steps| < 0.05.
-STOP_WINDOW, STOP_SPEED = 700, 0.05
 #: A touch-down counts as a heel strike after at least this many control steps of swing (0.05 s,
 #: analysis.MIN_PHASE): shorter gaps are the toe scuffs right after toe-off (stance_phases).
 STRIKE_MIN_SWING = 10
 
 __all__ = ["GaitProtocol", "GaitResult", "generated_gait", "retry_offset", "speed_control", "Schedule",
-           "gait_sweep",
+           "gait_sweep", "run_gait", "ramp_toward", "modulate", "modulator_coefficients",
            "SPEED_CONTROL_A", "SPEED_CONTROL_B"]
 
 
@@ -99,7 +98,19 @@ class GaitResult:
 
 
 @njit(cache=True)
-def _modulate(W, v, clip, bounds, out):
+def ramp_toward(target, command, ramp_step):
+    """One change of the target under the rate limiter of protocol.md §3: ``ramp_step`` toward
+    the command, not past it. Returns (new target, whether it changed). :func:`run_gait` and the
+    viewer's :class:`reflexlib.view.LiveWalker` apply it every ``ramp_every`` control steps."""
+    if target < command:
+        return min(target + ramp_step, command), True
+    if target > command:
+        return max(target - ramp_step, command), True
+    return target, False
+
+
+@njit(cache=True)
+def modulate(W, v, clip, bounds, out):
     """out = P(v) = Σ_k w_k v^k for every parameter (raw unless ``clip``)."""
     for i in range(W.shape[0]):
         s = 0.0
@@ -131,12 +142,11 @@ def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp
     STRIKE_MIN_SWING steps of swing), stride-synchronised. The trace's ``target`` column holds
     the speed the parameters were last evaluated at (without the options always the target).
     """
-    qpos, qvel = sim[2], sim[3]
-    ids = sim[8]
+    qpos, qvel, ids = sim.qpos, sim.qvel, sim.ids
     vx_ring = np.zeros(STOP_WINDOW)
     vx_sum = 0.0
     p = p_ref.copy()
-    no_eps = np.zeros(16)
+    no_eps = np.zeros(N_MUSCLES)
     target = start_target
     energy = 0.0
     j = 0
@@ -148,15 +158,15 @@ def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp
     every = 1
     if trace.shape[0] > 0:
         every = max(1, (max_steps + trace.shape[0] - 1) // trace.shape[0])
-    touch = sim[11][S_TOUCH:S_TOUCH + 2]
-    swing = np.zeros(2, np.int64)       # control steps each foot has been off the ground
+    touch = sim.touch
+    swing = np.zeros(touch.shape[0], np.int64)       # control steps each foot has been off the ground
     v_p = start_target                  # the speed the parameters were last evaluated at
     pending = False                     # a target change waiting for a heel strike
     while True:
-        x = qpos[ids[ID_ROOTX_Q]]
+        x = qpos[ids.qpos_rootx]
         changed = False
         strike = False
-        for s in range(2):
+        for s in range(touch.shape[0]):
             if touch[s]:
                 strike = strike or swing[s] >= STRIKE_MIN_SWING
                 swing[s] = 0
@@ -167,7 +177,7 @@ def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp
             if j_switch < 0:
                 j_switch = j
             if schedule_ends and j - j_switch >= cmd.shape[0]:
-                return 2, speed, cot, x, j, 0, rows
+                return 2, speed, cot, x, j, FALL_NONE, rows
             following = follow_from >= 0 and j - j_switch >= follow_from
             if following:
                 v_tar = cmd[min(j - j_switch, cmd.shape[0] - 1)]
@@ -175,28 +185,23 @@ def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp
                     target = v_tar
                     changed = True
             elif j % ramp_every == 0:
-                v_tar = cmd[min(j - j_switch, cmd.shape[0] - 1)]
-                if target < v_tar:
-                    target = min(target + ramp_step, v_tar)
-                    changed = True
-                elif target > v_tar:
-                    target = max(target - ramp_step, v_tar)
-                    changed = True
+                target, changed = ramp_toward(target, cmd[min(j - j_switch, cmd.shape[0] - 1)],
+                                              ramp_step)
         if x > measure_from:
             if j0 < 0:
                 j0 = j
             else:
                 speed = (x - measure_from) / (CONTROL_DT * (j - j0))
-                cot = energy / (abs(x - measure_from) * GRAVITY * body_mass)
+                cot = cost_of_transport(energy, x - measure_from, body_mass)
             if x > measure_to:
-                return 1, speed, cot, x, j, 0, rows
+                return 1, speed, cot, x, j, FALL_NONE, rows
         else:
             energy = 0.0
         if changed or pending:
             if at_strike and following and not strike:
                 pending = True
             else:
-                _modulate(W, target, clip, bounds, p)
+                modulate(W, target, clip, bounds, p)
                 v_p = target
                 pending = False
         rate, fall = control_step(sim, p, no_eps, False)
@@ -204,16 +209,16 @@ def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp
         if trace.shape[0] > 0 and j % every == 0 and rows < trace.shape[0]:
             write_trace(sim, trace[rows], (j + 1) * CONTROL_DT, v_p, rate)
             rows += 1
-        if fall != 0 or j > max_steps:
-            return 0, speed, cot, qpos[ids[ID_ROOTX_Q]], j + 1, fall, rows
+        if fall != FALL_NONE or j > max_steps:
+            return 0, speed, cot, qpos[ids.qpos_rootx], j + 1, fall, rows
         if schedule_ends:
             if stopped(j, vx_sum, STOP_WINDOW, STOP_SPEED):
-                return 0, speed, cot, qpos[ids[ID_ROOTX_Q]], j + 1, 4, rows
-            vx_sum = record_vx(vx_ring, vx_sum, j, qvel[ids[ID_ROOTX_V]])
+                return 0, speed, cot, qpos[ids.qpos_rootx], j + 1, FALL_STOPPED, rows
+            vx_sum = record_vx(vx_ring, vx_sum, j, qvel[ids.dof_rootx])
         j += 1
 
 
-def _coefficients(modulator) -> tuple[np.ndarray, bool]:
+def modulator_coefficients(modulator) -> tuple[np.ndarray, bool]:
     """(56 × (degree+1) coefficient array in NAMES order, clip flag) of a modulator."""
     df = getattr(modulator, "coefficients", None)
     if df is None:
@@ -227,7 +232,7 @@ def _coefficients(modulator) -> tuple[np.ndarray, bool]:
 def _run(modulator, cmd: np.ndarray, schedule_ends: bool, setup: Setup, protocol: GaitProtocol,
          trace_rows: int, reference=None, offset: float = 0.0, follow_from: int = -1,
          at_strike: bool = False):
-    W, clip = _coefficients(modulator)
+    W, clip = modulator_coefficients(modulator)
     ref = P.check_params(REFERENCE_VECTORS[setup.start] if reference is None else reference,
                          what="reference gait")
     w = walker_for(setup.body, setup.delays)
@@ -240,7 +245,7 @@ def _run(modulator, cmd: np.ndarray, schedule_ends: bool, setup: Setup, protocol
                    int(follow_from), bool(at_strike))
     status, speed, cot, x, steps, fall, rows = out
     df = pd.DataFrame(trace[:rows], columns=TRACE_COLUMNS) if trace_rows else None
-    reason = "stopped" if fall == 4 else FALL_REASONS[int(fall)]
+    reason = FALL_REASONS[int(fall)]
     return int(status), float(speed), float(cot), float(x), int(steps), reason, df
 
 
@@ -444,7 +449,7 @@ def gait_sweep(modulators: dict, targets, *, setup: Setup | None = None,
     code = _code_key(setup) if cache is not None else ""
     rows, todo = {}, []
     for name, mod in modulators.items():
-        W, clip = _coefficients(mod)
+        W, clip = modulator_coefficients(mod)
         df = pd.DataFrame(W, index=list(P.NAMES), columns=[f"w{k}" for k in range(W.shape[1])])
         for v in targets:
             f = cache / f"{_gait_key(W, clip, v, setup, protocol, code)}.json" if cache is not None else None

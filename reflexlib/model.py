@@ -20,25 +20,17 @@ geometry that gait walks the whole 25 s trial.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
+from .muscles import F_MAX, LEGS, LENGTH_RANGE, MUSCLES, N_MUSCLES
+
 __all__ = [
     "Body", "BODIES", "MUSCLES", "F_MAX", "build_model", "mjcf", "initial_state", "Ids",
+    "SENSOR_LAYOUT", "N_SENSOR", "LEG_JOINTS",
 ]
-
-#: Actuator order of one leg (controller output, sensors and energy): right leg first, then left.
-MUSCLES = ("HFL", "GLU", "VAS", "SOL", "GAS", "TA", "HAM", "RF")
-
-#: Maximum isometric force per muscle (N), model.md "Muscles".
-F_MAX = np.array([2000.0, 1500.0, 6000.0, 4000.0, 1500.0, 800.0, 3000.0, 1000.0])
-
-#: Muscle-tendon length ranges (m), model.md; the same for every body.
-LENGTH_RANGE = {
-    "HFL": (0.11, 0.31), "GLU": (0.13, 0.33), "VAS": (0.23, 0.38), "SOL": (0.22, 0.32),
-    "GAS": (0.40, 0.56), "TA": (0.12, 0.24), "HAM": (0.37, 0.67), "RF": (0.60, 0.80),
-}
 
 #: Tendon paths: (origin site, wrap geom, side site, insertion site); wrap geom None for straight.
 PATHS = {
@@ -52,11 +44,38 @@ PATHS = {
     "RF": ("hip_front", "knee_geom", "knee_front", "shank_front_upper"),
 }
 
-#: Offsets into ``MjData.sensordata`` (the layout :func:`mjcf` writes).
-SENSOR_FORCE, SENSOR_LENGTH, SENSOR_VELOCITY = 0, 16, 32
-SENSOR_FOOT = 48          # per foot: contact count, net contact force (3, world frame, on the floor)
-SENSOR_FALL = 56          # contact counts: torso body, right knee cylinder, left knee cylinder
-N_SENSOR = 59
+def _sensor_elements():
+    """The sensors :func:`mjcf` writes, in ``MjData.sensordata`` order: (group, values per sensor,
+    its MJCF elements). force, length, velocity: each muscle's actuator force, tendon length and
+    tendon velocity; foot: per foot the number of its contacts and their net force (world frame,
+    on the floor); fall: contact counts of the fall geoms: torso body (box and hip cylinder), each
+    knee cylinder. A new sensor is a line here: the offsets below follow."""
+    return (
+        ("force", 1, [f'<actuatorfrc name="F_{m}_{sd}" actuator="{m}_{sd}"/>' for sd in LEGS for m in MUSCLES]),
+        ("length", 1, [f'<tendonpos name="l_{m}_{sd}" tendon="{m}_{sd}"/>' for sd in LEGS for m in MUSCLES]),
+        ("velocity", 1, [f'<tendonvel name="v_{m}_{sd}" tendon="{m}_{sd}"/>' for sd in LEGS for m in MUSCLES]),
+        ("foot", 4, [f'<contact name="foot_{sd}" subtree1="foot_{sd}" data="found force" reduce="netforce" num="1"/>'
+                     for sd in LEGS]),
+        ("fall", 1, ['<contact name="fall_torso" body1="torso" data="found" num="1"/>']
+         + [f'<contact name="fall_knee_{sd}" geom1="knee_geom_{sd}" data="found" num="1"/>' for sd in LEGS]),
+    )
+
+
+#: (group, number of sensors, values per sensor) in ``MjData.sensordata`` order.
+SENSOR_LAYOUT = tuple((g, len(elements), dim) for g, dim, elements in _sensor_elements())
+#: Offset of each sensor group in ``MjData.sensordata``.
+SENSOR_OFFSET = {}
+N_SENSOR = 0
+for _g, _n, _dim in SENSOR_LAYOUT:
+    SENSOR_OFFSET[_g] = N_SENSOR
+    N_SENSOR += _n * _dim
+del _g, _n, _dim
+SENSOR_FORCE, SENSOR_LENGTH, SENSOR_VELOCITY = (SENSOR_OFFSET[g] for g in ("force", "length", "velocity"))
+SENSOR_FOOT, SENSOR_FALL = SENSOR_OFFSET["foot"], SENSOR_OFFSET["fall"]
+#: Values per foot sensor: contact count, then the net force x, y, z.
+FOOT_DIM = dict((g, dim) for g, _, dim in SENSOR_LAYOUT)["foot"]
+#: Number of fall sensors (torso, knees).
+N_FALL = dict((g, n) for g, n, _ in SENSOR_LAYOUT)["fall"]
 
 SIDES = {"r": -1.0, "l": 1.0}  # sign of the lateral (y) offset of each leg
 LEG_Y = 0.15
@@ -202,20 +221,9 @@ def mjcf(body: Body | str = "normal") -> str:
         return (f'<muscle name="{m}_{side}" tendon="{m}_{side}" force="{fmax:g}" '
                 f'lengthrange="{_v(lo, hi)}" ctrllimited="true" ctrlrange="0 1"/>')
 
-    legs = ("r", "l")
-    tendons = "\n    ".join(tendon(m, sd) for sd in legs for m in MUSCLES)
-    actuators = "\n    ".join(actuator(m, sd, f) for sd in legs for m, f in zip(MUSCLES, F_MAX))
-    # Sensor layout (see SENSOR_*): 16 actuator forces, 16 tendon lengths, 16 tendon velocities,
-    # then per foot the number of its contacts and their net force (world frame, on the floor),
-    # then contact counts of the fall geoms: torso body (box and hip cylinder), each knee cylinder.
-    sensors = "\n    ".join(
-        [f'<actuatorfrc name="F_{m}_{sd}" actuator="{m}_{sd}"/>' for sd in legs for m in MUSCLES]
-        + [f'<tendonpos name="l_{m}_{sd}" tendon="{m}_{sd}"/>' for sd in legs for m in MUSCLES]
-        + [f'<tendonvel name="v_{m}_{sd}" tendon="{m}_{sd}"/>' for sd in legs for m in MUSCLES]
-        + [f'<contact name="foot_{sd}" subtree1="foot_{sd}" data="found force" reduce="netforce" num="1"/>'
-           for sd in legs]
-        + ['<contact name="fall_torso" body1="torso" data="found" num="1"/>']
-        + [f'<contact name="fall_knee_{sd}" geom1="knee_geom_{sd}" data="found" num="1"/>' for sd in legs])
+    tendons = "\n    ".join(tendon(m, sd) for sd in LEGS for m in MUSCLES)
+    actuators = "\n    ".join(actuator(m, sd, f) for sd in LEGS for m, f in zip(MUSCLES, F_MAX))
+    sensors = "\n    ".join(e for _, _, elements in _sensor_elements() for e in elements)
 
     return f"""<mujoco model="reflex_biped_{b.name}">
   <compiler angle="degree" inertiafromgeom="true"/>
@@ -286,19 +294,24 @@ def initial_state() -> tuple[np.ndarray, np.ndarray]:
     return INITIAL_QPOS.copy(), INITIAL_QVEL.copy()
 
 
-@dataclass(frozen=True)
-class Ids:
-    """Indices into MjModel/MjData resolved once per model (plain ints and int arrays)."""
+#: The hinge joints of one leg, in qpos order; :attr:`Ids.qpos_leg` columns follow it.
+LEG_JOINTS = ("hip", "knee", "ankle", "toe")
+HIP, KNEE, ANKLE, TOE = range(len(LEG_JOINTS))
 
-    qpos_leg: np.ndarray      # (2, 4): hip, knee, ankle, toe qpos addresses per leg
-    dof_leg: np.ndarray       # (2, 4): the same for qvel
+
+class Ids(NamedTuple):
+    """Indices into MjModel/MjData resolved once per model, by name (plain ints and int64 arrays;
+    a numba-typed named tuple, so compiled code reads ``ids.qpos_leg[j, KNEE]``)."""
+
+    qpos_leg: np.ndarray      # (legs, LEG_JOINTS): qpos addresses per leg, right leg first
+    dof_leg: np.ndarray       # the same for qvel
     qpos_torso: int
     dof_torso: int
     qpos_rootx: int
     qpos_rootz: int
     dof_rootx: int
     site_hip: int
-    site_ankle: np.ndarray    # (2,)
+    site_ankle: np.ndarray    # (legs,)
 
     @classmethod
     def of(cls, m: mujoco.MjModel) -> "Ids":
@@ -308,10 +321,8 @@ class Ids:
         def sid(n):
             return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)
 
-        legs = ("r", "l")
-        joints = ("hip_joint", "knee_joint", "ankle_joint", "toe_joint")
-        qpos_leg = np.array([[m.jnt_qposadr[jid(f"{j}_{s}")] for j in joints] for s in legs])
-        dof_leg = np.array([[m.jnt_dofadr[jid(f"{j}_{s}")] for j in joints] for s in legs])
+        qpos_leg = np.array([[m.jnt_qposadr[jid(f"{j}_joint_{s}")] for j in LEG_JOINTS] for s in LEGS], np.int64)
+        dof_leg = np.array([[m.jnt_dofadr[jid(f"{j}_joint_{s}")] for j in LEG_JOINTS] for s in LEGS], np.int64)
         return cls(
             qpos_leg=qpos_leg, dof_leg=dof_leg,
             qpos_torso=int(m.jnt_qposadr[jid("torso_joint")]),
@@ -319,6 +330,6 @@ class Ids:
             qpos_rootx=int(m.jnt_qposadr[jid("rootx")]),
             qpos_rootz=int(m.jnt_qposadr[jid("rootz")]),
             dof_rootx=int(m.jnt_dofadr[jid("rootx")]),
-            site_hip=sid("s_hip"),
-            site_ankle=np.array([sid(f"ankle_{s}") for s in legs]),
+            site_hip=int(sid("s_hip")),
+            site_ankle=np.array([sid(f"ankle_{s}") for s in LEGS], np.int64),
         )

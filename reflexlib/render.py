@@ -1,7 +1,7 @@
 """Headless pictures and videos of gait traces: frames, Fig 7 snapshot strips, MP4/GIF videos.
 
-A trace (``GaitResult.trace``, columns :data:`reflexlib.sim.TRACE_COLUMNS`) holds the full qpos
-of every control step in :data:`reflexlib.sim.QPOS_COLUMNS`, so a frame is: set ``qpos`` from a
+A trace (``GaitResult.trace``, columns :data:`reflexlib.trace.TRACE_COLUMNS`) holds the full qpos
+of every control step in :data:`reflexlib.trace.QPOS_COLUMNS`, so a frame is: set ``qpos`` from a
 row, ``mj_forward``, render. Nothing here steps the simulation.
 
 Public API
@@ -194,7 +194,7 @@ def _qpos(trace) -> np.ndarray:
     if missing or "time" not in trace.columns:
         if "time" not in trace.columns:
             missing = missing + ["time"]
-        raise ValueError(f"trace lacks columns {missing} (expected reflexlib.sim.TRACE_COLUMNS)")
+        raise ValueError(f"trace lacks columns {missing} (expected reflexlib.trace.TRACE_COLUMNS)")
     if len(trace) == 0:
         raise ValueError("trace is empty")
     return trace[list(QPOS_COLUMNS)].to_numpy(dtype=float)

@@ -10,7 +10,11 @@ its C entry point, on the very ``MjModel``/``MjData`` the Python bindings hold, 
 is read through numpy views of ``MjData``, with indices resolved once. That keeps the
 controller's overhead small next to MuJoCo's own stepping (see ``benchmarks/``).
 
-The compiled functions take the simulation as one tuple of plain arrays, :attr:`Walker.sim`.
+The compiled functions take the simulation as one named tuple of plain arrays and numbers,
+:class:`Sim` (:attr:`Walker.sim`): MjData's views, the model's indices by name (:class:`Ids`), the
+muscles' constants, the observation history and the controller's state, each a named field
+(``sim.qpos``, ``sim.ids.qpos_rootx``, ``sim.touch``), in the spirit of dm_control's
+``physics.named.data``.
 """
 from __future__ import annotations
 
@@ -22,20 +26,34 @@ import numpy as np
 import llvmlite.binding as llvm
 from numba import njit, types
 
+from typing import NamedTuple
+
 from . import controller as C
-from .energy import LAMBDA, metabolic_rate, muscle_masses
-from .model import (F_MAX, N_SENSOR, SENSOR_FALL, SENSOR_FOOT, SENSOR_FORCE, SENSOR_LENGTH,
-                    SENSOR_VELOCITY, BODIES, Body, Ids, build_model, initial_state)
+from . import trace as TR
+from .energy import metabolic_rate, muscle_masses
+from .model import (FOOT_DIM, HIP, KNEE, LEG_JOINTS, N_FALL, N_SENSOR, SENSOR_FALL, SENSOR_FOOT,
+                    SENSOR_FORCE, SENSOR_LENGTH, SENSOR_VELOCITY, BODIES, Body, Ids, build_model,
+                    initial_state)
+from .muscles import F_MAX, LAMBDA, LEGS, N_MUSCLES
 from .params import check_params
 
-__all__ = ["Walker", "FALL_REASONS", "CONTROL_DT", "PHYSICS_PER_CONTROL"]
+__all__ = ["Walker", "Sim", "FALL_REASONS", "CONTROL_DT", "PHYSICS_PER_CONTROL", "N_MUSCLES",
+           "mj_step", "control_step", "stopped", "record_vx", "write_trace", "STOP_WINDOW",
+           "STOP_SPEED", "FALL_NONE", "FALL_CONTACT", "FALL_PELVIS_LOW", "FALL_UNSTABLE",
+           "FALL_STOPPED"]
 
 CONTROL_DT = 0.005          # s, one control step
 PHYSICS_PER_CONTROL = 4     # mj_step calls per control step (0.00125 s each)
+N_LEGS = len(LEGS)
 
-#: Fall codes returned by :func:`control_step` and their names in results.
-FALL_REASONS = {0: None, 1: "contact", 2: "pelvis_low", 3: "unstable"}
+#: Fall codes of the compiled loops and their names in results (None: walking).
+FALL_NONE, FALL_CONTACT, FALL_PELVIS_LOW, FALL_UNSTABLE, FALL_STOPPED = range(5)
+FALL_REASONS = {FALL_NONE: None, FALL_CONTACT: "contact", FALL_PELVIS_LOW: "pelvis_low",
+                FALL_UNSTABLE: "unstable", FALL_STOPPED: "stopped"}
 PELVIS_LOW = -0.9           # rootz threshold of the normal body (objective.md), scaled with the body
+#: The stop rule of objective.md: from control step STOP_WINDOW + 1 on, |mean of the previous
+#: STOP_WINDOW v_x| below STOP_SPEED (m/s) ends a trial (:func:`stopped`).
+STOP_WINDOW, STOP_SPEED = 700, 0.05
 
 
 def _mj_step_c():
@@ -51,23 +69,51 @@ def _mj_step_c():
     return types.ExternalFunction("mj_step", types.void(types.uint64, types.uint64))
 
 
-_mj_step = _mj_step_c()
+#: ``mj_step(model address, data address)`` callable from compiled code.
+mj_step = _mj_step_c()
 
-# ---- layout of the integer index array ``ids`` ------------------------------------------------
-ID_HIP_Q, ID_HIP_V, ID_KNEE_Q, ID_KNEE_V, ID_ANKLE_Q = 0, 2, 4, 6, 8   # two entries each (r, l)
-ID_TORSO_Q, ID_TORSO_V, ID_ROOTX_Q, ID_ROOTZ_Q, ID_ROOTX_V, ID_SITE_HIP = 10, 11, 12, 13, 14, 15
-ID_SITE_ANKLE, ID_TOE_Q = 16, 18                                       # two entries each (r, l)
-N_IDS = 20
-# ---- layout of the integer state ``ist`` ------------------------------------------------------
-S_HEAD, S_TOUCH, S_SP_PREV, S_SI, S_SP, S_WARN = 0, 1, 3, 5, 7, 9     # TOUCH..SP: two entries
-N_IST = 10
-# ---- layout of the float state ``fst`` --------------------------------------------------------
-F_THETA_TAR, F_D_LAST, F_PELVIS_LOW, F_BODY_MASS, F_WEIGHT = 0, 1, 2, 3, 4
-N_FST = 5
 # Warnings that mean the simulation went unstable (MuJoCo resets the data and carries on).
 _UNSTABLE_WARNINGS = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL),
                       int(mujoco.mjtWarning.mjWARN_BADQACC))
 W0, W1, W2 = _UNSTABLE_WARNINGS
+
+
+class Sim(NamedTuple):
+    """What the compiled loop reads and writes, by name (numba types it as a named tuple).
+
+    Arrays are views or state that the loop updates in place; numbers are constants of the walker.
+    """
+
+    model: int                  # MjModel address (for mj_step)
+    data: int                   # MjData address
+    qpos: np.ndarray            # MjData views
+    qvel: np.ndarray
+    site_xpos: np.ndarray
+    sensordata: np.ndarray
+    ctrl: np.ndarray
+    warning: np.ndarray         # MjData.warning.number: warning counters
+    ids: Ids                    # MjModel indices by name
+    f_max: np.ndarray           # per actuator (both legs): F_max, l0, muscle mass, λ
+    l0: np.ndarray
+    muscle_mass: np.ndarray
+    lam: np.ndarray
+    hist: np.ndarray            # (max delay + 1, NOBS) ring of observations
+    head: np.ndarray            # (1,) the newest row of hist
+    touch: np.ndarray           # (legs,) foot on the ground
+    si: np.ndarray              # (legs,) swing-initiation flags
+    sp: np.ndarray              # (legs,) stance-preparation flags
+    sp_prev: np.ndarray         # (legs,) the SP flags of the previous step
+    theta_tar: np.ndarray       # (1,) SIMBICON's target hip angle
+    d_last: np.ndarray          # (1,) the last SIMBICON distance d with a foot down
+    warnings: np.ndarray        # (1,) unstable-warning count at reset
+    u: np.ndarray               # (actuators,) stimulations applied
+    rates: np.ndarray           # (actuators,) metabolic rate per muscle (W, without basal)
+    delay_long: int             # control steps (controller.md)
+    delay_medium: int
+    delay_short: int
+    pelvis_low: float           # rootz at or below which the walker has fallen (m)
+    body_mass: float            # M_body of the energy model (kg)
+    weight: float               # the model's weight (N), unit of the ground reaction in traces
 
 
 @njit(cache=True)
@@ -78,86 +124,89 @@ def _warnings(warn):
 @njit(cache=True)
 def observe(sim, row):
     """Write the observation of the current MjData into history row ``row``; update touch and d."""
-    (mptr, dptr, qpos, qvel, xpos, sens, ctrl, warn, ids, mus, hist, ist, fst, u, rates, delays) = sim
-    obs = hist[row]
-    fmax = mus[0]
-    for j in range(2):
+    obs = sim.hist[row]
+    sens, qpos, qvel, ids = sim.sensordata, sim.qpos, sim.qvel, sim.ids
+    for j in range(N_LEGS):
         o = j * C.LEG
         for i in range(C.NMUS):
             k = j * C.NMUS + i
-            obs[o + C.OF + i] = abs(sens[SENSOR_FORCE + k]) / fmax[k]
+            obs[o + C.OF + i] = abs(sens[SENSOR_FORCE + k]) / sim.f_max[k]
             obs[o + C.OL + i] = sens[SENSOR_LENGTH + k]
-        obs[o + C.OTH] = qpos[ids[ID_HIP_Q + j]]
-        obs[o + C.ODH] = qvel[ids[ID_HIP_V + j]]
-        obs[o + C.OTK] = C.KNEE_SCALE * qpos[ids[ID_KNEE_Q + j]] + np.pi
-        obs[o + C.ODK] = qvel[ids[ID_KNEE_V + j]]
-        ist[S_TOUCH + j] = 1 if sens[SENSOR_FOOT + 4 * j] > 0.0 else 0
-    obs[C.OTT] = qpos[ids[ID_TORSO_Q]]
-    obs[C.ODT] = qvel[ids[ID_TORSO_V]]
-    obs[C.OVX] = qvel[ids[ID_ROOTX_V]]
+        obs[o + C.OTH] = qpos[ids.qpos_leg[j, HIP]]
+        obs[o + C.ODH] = qvel[ids.dof_leg[j, HIP]]
+        obs[o + C.OTK] = C.KNEE_SCALE * qpos[ids.qpos_leg[j, KNEE]] + np.pi
+        obs[o + C.ODK] = qvel[ids.dof_leg[j, KNEE]]
+        sim.touch[j] = 1 if sens[SENSOR_FOOT + FOOT_DIM * j] > 0.0 else 0
+    obs[C.OTT] = qpos[ids.qpos_torso]
+    obs[C.ODT] = qvel[ids.dof_torso]
+    obs[C.OVX] = qvel[ids.dof_rootx]
     # SIMBICON distance: pelvis site minus the stance ankle (the further forward in double
     # support); with no foot down the last value is kept.
-    x_hip = xpos[ids[ID_SITE_HIP], 0]
-    x_r = xpos[ids[ID_SITE_ANKLE], 0]
-    x_l = xpos[ids[ID_SITE_ANKLE + 1], 0]
-    if ist[S_TOUCH] and ist[S_TOUCH + 1]:
-        fst[F_D_LAST] = x_hip - max(x_r, x_l)
-    elif ist[S_TOUCH]:
-        fst[F_D_LAST] = x_hip - x_r
-    elif ist[S_TOUCH + 1]:
-        fst[F_D_LAST] = x_hip - x_l
-    obs[C.OD] = fst[F_D_LAST]
+    xpos = sim.site_xpos
+    x_hip = xpos[ids.site_hip, 0]
+    x_r = xpos[ids.site_ankle[0], 0]
+    x_l = xpos[ids.site_ankle[1], 0]
+    touch, d_last = sim.touch, sim.d_last
+    if touch[0] and touch[1]:
+        d_last[0] = x_hip - max(x_r, x_l)
+    elif touch[0]:
+        d_last[0] = x_hip - x_r
+    elif touch[1]:
+        d_last[0] = x_hip - x_l
+    obs[C.OD] = d_last[0]
 
 
 @njit(cache=True)
 def start(sim, p):
     """After reset and ``mj_forward``: fill the history with the first observation, set the SP
     flags' previous values from the state at reset and SIMBICON's target to ``phi_h_off_SP``."""
-    (mptr, dptr, qpos, qvel, xpos, sens, ctrl, warn, ids, mus, hist, ist, fst, u, rates, delays) = sim
-    fst[F_D_LAST] = 0.0
+    hist = sim.hist
+    sim.d_last[0] = 0.0
     observe(sim, 0)
     for r in range(1, hist.shape[0]):
         hist[r, :] = hist[0, :]
-    ist[S_HEAD] = 0
-    touch = ist[S_TOUCH:S_TOUCH + 2]
-    C.flags(p, hist[0], touch, ist[S_SI:S_SI + 2], ist[S_SP_PREV:S_SP_PREV + 2])
-    fst[F_THETA_TAR] = p[C.phi_h_off_SP]
-    ist[S_WARN] = _warnings(warn)
+    sim.head[0] = 0
+    C.flags(p, hist[0], sim.touch, sim.si, sim.sp_prev)
+    sim.theta_tar[0] = p[C.phi_h_off_SP]
+    sim.warnings[0] = _warnings(sim.warning)
 
 
 @njit(cache=True)
 def control_step(sim, p, eps, noisy):
-    """One control step with parameters ``p``; ``eps`` (16) multiplies the stimulations by
+    """One control step with parameters ``p``; ``eps`` (N_MUSCLES) multiplies the stimulations by
     (1 + eps) when ``noisy``. Returns (metabolic rate in W, fall code) with the stimulations
     applied left in ``u`` and the per-muscle rates in ``rates``."""
-    (mptr, dptr, qpos, qvel, xpos, sens, ctrl, warn, ids, mus, hist, ist, fst, u, rates, delays) = sim
-    head = ist[S_HEAD]
-    theta_tar = fst[F_THETA_TAR:F_THETA_TAR + 1]
-    C.stimulation(p, hist, head, ist[S_TOUCH:S_TOUCH + 2], ist[S_SI:S_SI + 2], ist[S_SP:S_SP + 2],
-                  ist[S_SP_PREV:S_SP_PREV + 2], theta_tar, delays[0], delays[1], delays[2], u)
+    hist, u, qpos, qvel = sim.hist, sim.u, sim.qpos, sim.qvel
+    head = sim.head[0]
+    C.stimulation(p, hist, head, sim.touch, sim.si, sim.sp, sim.sp_prev, sim.theta_tar,
+                  sim.delay_long, sim.delay_medium, sim.delay_short, u)
     if noisy:
         for i in range(u.shape[0]):
             u[i] *= 1.0 + eps[i]
     C.clip_stimulation(u)
+    ctrl = sim.ctrl
     for i in range(u.shape[0]):
         ctrl[i] = u[i]
     for _ in range(PHYSICS_PER_CONTROL):
-        _mj_step(mptr, dptr)
+        mj_step(sim.model, sim.data)
     # MuJoCo resets the data on bad accelerations and only counts a warning: check the counters.
-    if _warnings(warn) != ist[S_WARN]:
-        return 0.0, 3
+    if _warnings(sim.warning) != sim.warnings[0]:
+        return 0.0, FALL_UNSTABLE
     for i in range(qpos.shape[0]):
         if not np.isfinite(qpos[i]) or not np.isfinite(qvel[i]):
-            return 0.0, 3
+            return 0.0, FALL_UNSTABLE
     head = (head + 1) % hist.shape[0]
-    ist[S_HEAD] = head
+    sim.head[0] = head
     observe(sim, head)
     rate = energy_rate(sim)
-    fall = 0
-    if sens[SENSOR_FALL] > 0 or sens[SENSOR_FALL + 1] > 0 or sens[SENSOR_FALL + 2] > 0:
-        fall = 1
-    elif qpos[ids[ID_ROOTZ_Q]] <= fst[F_PELVIS_LOW]:
-        fall = 2
+    fall = FALL_NONE
+    sens = sim.sensordata
+    for i in range(N_FALL):
+        if sens[SENSOR_FALL + i] > 0:
+            fall = FALL_CONTACT
+            break
+    if fall == FALL_NONE and qpos[sim.ids.qpos_rootz] <= sim.pelvis_low:
+        fall = FALL_PELVIS_LOW
     return rate, fall
 
 
@@ -183,65 +232,37 @@ def record_vx(ring, window_sum, j, vx):
 @njit(cache=True)
 def energy_rate(sim):
     """Metabolic rate of the step just taken (objective.md), per muscle left in ``rates``."""
-    (mptr, dptr, qpos, qvel, xpos, sens, ctrl, warn, ids, mus, hist, ist, fst, u, rates, delays) = sim
-    return metabolic_rate(u, sens[SENSOR_FORCE:SENSOR_FORCE + 16], sens[SENSOR_LENGTH:SENSOR_LENGTH + 16],
-                          sens[SENSOR_VELOCITY:SENSOR_VELOCITY + 16], mus[0], mus[1], mus[2], mus[3],
-                          fst[F_BODY_MASS], rates)
-
-
-# ---- per-step traces ----------------------------------------------------------------------------
-#: Trace columns that together are the full qpos, in qpos order (for rendering a trace).
-QPOS_COLUMNS = ("x", "z", "torso", "hip_r", "knee_r", "ankle_r", "toe_r", "hip_l", "knee_l",
-                "ankle_l", "toe_l")
-
-
-def _trace_columns():
-    from .model import MUSCLES
-    legs = ("r", "l")
-    return tuple(
-        ["time", "target", "vx", "x", "z", "torso"]
-        + [f"{j}_{s}" for s in legs for j in ("hip", "knee", "ankle", "toe")]
-        + [f"grf_{a}_{s}" for s in legs for a in ("x", "z")]   # ground reaction, body weights
-        + [f"stance_{s}" for s in legs]
-        + [f"u_{m}_{s}" for s in legs for m in MUSCLES]
-        + [f"F_{m}_{s}" for s in legs for m in MUSCLES]
-        + [f"power_{m}_{s}" for s in legs for m in MUSCLES]
-        + ["power_total"])
-
-
-TRACE_COLUMNS = _trace_columns()
-N_TRACE = len(TRACE_COLUMNS)
+    sens = sim.sensordata
+    return metabolic_rate(sim.u, sens[SENSOR_FORCE:SENSOR_FORCE + N_MUSCLES],
+                          sens[SENSOR_LENGTH:SENSOR_LENGTH + N_MUSCLES],
+                          sens[SENSOR_VELOCITY:SENSOR_VELOCITY + N_MUSCLES], sim.f_max, sim.l0,
+                          sim.muscle_mass, sim.lam, sim.body_mass, sim.rates)
 
 
 @njit(cache=True)
 def write_trace(sim, out, time, target, rate):
-    """One row of the per-step trace (columns :data:`TRACE_COLUMNS`), after a control step."""
-    (mptr, dptr, qpos, qvel, xpos, sens, ctrl, warn, ids, mus, hist, ist, fst, u, rates, delays) = sim
-    out[0] = time
-    out[1] = target
-    out[2] = qvel[ids[ID_ROOTX_V]]
-    out[3] = qpos[ids[ID_ROOTX_Q]]
-    out[4] = qpos[ids[ID_ROOTZ_Q]]
-    out[5] = qpos[ids[ID_TORSO_Q]]
-    k = 6
-    for j in range(2):
-        out[k] = qpos[ids[ID_HIP_Q + j]]
-        out[k + 1] = qpos[ids[ID_KNEE_Q + j]]
-        out[k + 2] = qpos[ids[ID_ANKLE_Q + j]]
-        out[k + 3] = qpos[ids[ID_TOE_Q + j]]
-        k += 4
-    for j in range(2):   # the sensor gives the force on the floor: the ground reaction is minus it
-        out[k] = -sens[SENSOR_FOOT + 4 * j + 1] / fst[F_WEIGHT]
-        out[k + 1] = -sens[SENSOR_FOOT + 4 * j + 3] / fst[F_WEIGHT]
-        k += 2
-    out[k] = ist[S_TOUCH]
-    out[k + 1] = ist[S_TOUCH + 1]
-    k += 2
-    for i in range(16):
-        out[k + i] = u[i]
-        out[k + 16 + i] = abs(sens[SENSOR_FORCE + i]) / mus[0][i]
-        out[k + 32 + i] = rates[i]
-    out[k + 48] = rate
+    """One row of the per-step trace (columns :data:`reflexlib.trace.TRACE_COLUMNS`), after a
+    control step."""
+    qpos, sens, ids = sim.qpos, sim.sensordata, sim.ids
+    out[TR.TIME] = time
+    out[TR.TARGET] = target
+    out[TR.VX] = sim.qvel[ids.dof_rootx]
+    out[TR.X] = qpos[ids.qpos_rootx]
+    out[TR.Z] = qpos[ids.qpos_rootz]
+    out[TR.TORSO] = qpos[ids.qpos_torso]
+    nj = ids.qpos_leg.shape[1]
+    for j in range(N_LEGS):
+        for k in range(nj):
+            out[TR.JOINTS + j * nj + k] = qpos[ids.qpos_leg[j, k]]
+    for j in range(N_LEGS):   # the sensor gives the force on the floor: the ground reaction is minus it
+        out[TR.GRF + 2 * j] = -sens[SENSOR_FOOT + FOOT_DIM * j + 1] / sim.weight
+        out[TR.GRF + 2 * j + 1] = -sens[SENSOR_FOOT + FOOT_DIM * j + 3] / sim.weight
+        out[TR.STANCE + j] = sim.touch[j]
+    for i in range(N_MUSCLES):
+        out[TR.STIMULATION + i] = sim.u[i]
+        out[TR.FORCE + i] = abs(sens[SENSOR_FORCE + i]) / sim.f_max[i]
+        out[TR.POWER + i] = sim.rates[i]
+    out[TR.POWER_TOTAL] = rate
 
 
 class Walker:
@@ -262,33 +283,27 @@ class Walker:
         self.data = mujoco.MjData(self.model)
         m, d = self.model, self.data
         assert m.nsensordata == N_SENSOR, "sensor layout out of step with model.mjcf"
-        i = Ids.of(m)
-        ids = np.zeros(N_IDS, np.int64)
-        ids[ID_HIP_Q:ID_HIP_Q + 2] = i.qpos_leg[:, 0]
-        ids[ID_HIP_V:ID_HIP_V + 2] = i.dof_leg[:, 0]
-        ids[ID_KNEE_Q:ID_KNEE_Q + 2] = i.qpos_leg[:, 1]
-        ids[ID_KNEE_V:ID_KNEE_V + 2] = i.dof_leg[:, 1]
-        ids[ID_ANKLE_Q:ID_ANKLE_Q + 2] = i.qpos_leg[:, 2]
-        ids[ID_TOE_Q:ID_TOE_Q + 2] = i.qpos_leg[:, 3]
-        ids[ID_TORSO_Q], ids[ID_TORSO_V] = i.qpos_torso, i.dof_torso
-        ids[ID_ROOTX_Q], ids[ID_ROOTZ_Q], ids[ID_ROOTX_V] = i.qpos_rootx, i.qpos_rootz, i.dof_rootx
-        ids[ID_SITE_HIP] = i.site_hip
-        ids[ID_SITE_ANKLE:ID_SITE_ANKLE + 2] = i.site_ankle
-        self.ids = i
-        l0 = np.tile(np.asarray(self.body.l0, float), 2)
-        self.muscle = np.stack([np.tile(F_MAX, 2), l0, muscle_masses(l0), np.tile(LAMBDA, 2)])
-        self.hist = np.zeros((max(delays) + 1, C.NOBS))
-        self.ist = np.zeros(N_IST, np.int64)
-        self.fst = np.zeros(N_FST)
-        self.fst[F_PELVIS_LOW] = PELVIS_LOW * self.body.scale
-        self.fst[F_BODY_MASS] = self.body.mass
-        self.fst[F_WEIGHT] = float(m.body_mass.sum()) * float(-m.opt.gravity[2])
-        self.u = np.zeros(16)
-        self.rates = np.zeros(16)
-        self.sim = (m._address, d._address, d.qpos, d.qvel, d.site_xpos, d.sensordata, d.ctrl,
-                    d.warning.number, ids, self.muscle, self.hist, self.ist, self.fst, self.u,
-                    self.rates, np.array(delays, np.int64))
-        self._no_eps = np.zeros(16)
+        assert m.nu == N_MUSCLES, "actuators out of step with reflexlib.muscles"
+        self.ids = Ids.of(m)
+        assert self.ids.qpos_leg.shape == (N_LEGS, len(LEG_JOINTS))
+        l0 = np.tile(np.asarray(self.body.l0, float), N_LEGS)
+        H = max(delays) + 1
+
+        def ints(n):
+            return np.zeros(n, np.int64)
+
+        self.sim = Sim(
+            model=m._address, data=d._address, qpos=d.qpos, qvel=d.qvel, site_xpos=d.site_xpos,
+            sensordata=d.sensordata, ctrl=d.ctrl, warning=d.warning.number, ids=self.ids,
+            f_max=np.tile(F_MAX, N_LEGS), l0=l0, muscle_mass=muscle_masses(l0),
+            lam=np.tile(LAMBDA, N_LEGS), hist=np.zeros((H, C.NOBS)), head=ints(1),
+            touch=ints(N_LEGS), si=ints(N_LEGS), sp=ints(N_LEGS), sp_prev=ints(N_LEGS),
+            theta_tar=np.zeros(1), d_last=np.zeros(1), warnings=ints(1), u=np.zeros(N_MUSCLES),
+            rates=np.zeros(N_MUSCLES), delay_long=delays[0], delay_medium=delays[1],
+            delay_short=delays[2], pelvis_low=PELVIS_LOW * self.body.scale,
+            body_mass=float(self.body.mass),
+            weight=float(m.body_mass.sum()) * float(-m.opt.gravity[2]))
+        self._no_eps = np.zeros(N_MUSCLES)
 
     def reset(self, params) -> None:
         """Initial state (model.md), activations 0, history filled with the first observation."""
@@ -311,5 +326,11 @@ class Walker:
         return float(self.data.qpos[self.ids.qpos_rootx])
 
     @property
-    def touch(self) -> tuple[bool, bool]:
-        return bool(self.ist[S_TOUCH]), bool(self.ist[S_TOUCH + 1])
+    def u(self) -> np.ndarray:
+        """The stimulations of the last control step (both legs, actuator order)."""
+        return self.sim.u
+
+    @property
+    def touch(self) -> tuple[bool, ...]:
+        """Foot on the ground, per leg (right first)."""
+        return tuple(bool(t) for t in self.sim.touch)

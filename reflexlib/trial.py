@@ -21,8 +21,8 @@ from . import params as P
 from .controller import DELAYS
 from .energy import cost_of_transport
 from .model import BODIES, Body
-from .sim import (CONTROL_DT, FALL_REASONS, ID_ROOTX_Q, ID_ROOTX_V, ID_TORSO_Q, Walker, control_step,
-                  record_vx, stopped)
+from .sim import (CONTROL_DT, FALL_NONE, FALL_REASONS, FALL_STOPPED, FALL_UNSTABLE, N_MUSCLES,
+                  STOP_SPEED, STOP_WINDOW, Walker, control_step, record_vx, stopped)
 
 __all__ = ["Setup", "TrialResult", "evaluate", "walker_for", "SETUPS"]
 
@@ -55,8 +55,8 @@ class Setup:
     fall_window: int = 702
     cot_offset: float = 0.3
     cost_cap: float = 10000.0
-    stop_window: int = 700
-    stop_speed: float = 0.05
+    stop_window: int = STOP_WINDOW
+    stop_speed: float = STOP_SPEED
 
     def __post_init__(self):
         if not isinstance(self.body, Body) and self.body not in BODIES:
@@ -147,48 +147,48 @@ def walker_for(body: str | Body, delays: tuple) -> Walker:
 @njit(cache=True)
 def run_trial(sim, p, T, eps, noise_start, v_tar, alpha_t, alpha_v, fall_penalty, fall_window,
               stop_window, stop_speed, vx_ring):
-    """The trial loop. Returns (steps, fall code (4 = stopped), energy, running cost without the
-    end term, sum of v_x, x at the end)."""
-    qpos, qvel, ids = sim[2], sim[3], sim[8]
+    """The trial loop. Returns (steps, fall code (:data:`reflexlib.sim.FALL_REASONS`), energy,
+    running cost without the end term, sum of v_x, x at the end)."""
+    qpos, qvel, ids = sim.qpos, sim.qvel, sim.ids
     energy = 0.0
     cost = 0.0
     sum_vx = 0.0
     window_sum = 0.0
-    fall = 0
+    fall = FALL_NONE
     steps = 0
-    x_last = qpos[ids[ID_ROOTX_Q]]
-    no_eps = np.zeros(16)
+    x_last = qpos[ids.qpos_rootx]
+    no_eps = np.zeros(N_MUSCLES)
     for t in range(T):
         noisy = t >= noise_start and eps.shape[0] > 0
         row = eps[t - noise_start] if noisy else no_eps
         rate, fall = control_step(sim, p, row, noisy)
         steps = t + 1
-        if fall == 3:          # unstable: the state is not to be trusted; x is the last good one
+        if fall == FALL_UNSTABLE:   # the state is not to be trusted; x is the last good one
             cost += fall_penalty if t < fall_window else 0.0
             break
-        x_last = qpos[ids[ID_ROOTX_Q]]
+        x_last = qpos[ids.qpos_rootx]
         energy += rate * CONTROL_DT
-        vx = qvel[ids[ID_ROOTX_V]]
-        th = qpos[ids[ID_TORSO_Q]]
+        vx = qvel[ids.dof_rootx]
+        th = qpos[ids.qpos_torso]
         dv = vx - v_tar
         c = -1.0 + alpha_t * th * th + min(1.0, alpha_v * dv * dv)
-        if fall != 0 and t < fall_window:
+        if fall != FALL_NONE and t < fall_window:
             c += fall_penalty
         cost += c
         sum_vx += vx
-        if fall != 0:
+        if fall != FALL_NONE:
             break
         if stopped(t, window_sum, stop_window, stop_speed):
-            fall = 4
+            fall = FALL_STOPPED
             break
         window_sum = record_vx(vx_ring, window_sum, t, vx)
     return steps, fall, energy, cost, sum_vx, x_last
 
 
 def noise_draws(setup: Setup, seed) -> np.ndarray:
-    """The trial's noise ε, shape (T − noise_start, 16), from ``default_rng(seed)``."""
+    """The trial's noise ε, shape (T − noise_start, N_MUSCLES), from ``default_rng(seed)``."""
     n = max(setup.T - setup.noise_start, 0)
-    return np.random.default_rng(seed).normal(0.0, setup.noise, size=(n, 16))
+    return np.random.default_rng(seed).normal(0.0, setup.noise, size=(n, N_MUSCLES))
 
 
 def evaluate(params, v_tar: float, *, setup: Setup | None = None, noise_seed=None) -> TrialResult:
@@ -204,7 +204,7 @@ def evaluate(params, v_tar: float, *, setup: Setup | None = None, noise_seed=Non
     v = P.check_number(v_tar, "v_tar", 0, unit=" m/s")
     w = walker_for(setup.body, setup.delays)
     w.reset(p)
-    eps = noise_draws(setup, noise_seed) if noise_seed is not None else np.zeros((0, 16))
+    eps = noise_draws(setup, noise_seed) if noise_seed is not None else np.zeros((0, N_MUSCLES))
     ring = np.zeros(setup.stop_window)
     steps, fall, energy, cost, sum_vx, x = run_trial(
         w.sim, p, setup.T, eps, setup.noise_start, v, setup.alpha_t, setup.alpha_v,
@@ -213,7 +213,7 @@ def evaluate(params, v_tar: float, *, setup: Setup | None = None, noise_seed=Non
     f = cost + setup.alpha_c * (cot - setup.cot_offset)
     if not (f < setup.cost_cap):      # also NaN or inf
         f = setup.cost_cap
-    reason = "stopped" if fall == 4 else FALL_REASONS[fall]
-    return TrialResult(walked=fall == 0, steps=int(steps), distance=float(x),
+    reason = FALL_REASONS[fall]
+    return TrialResult(walked=fall == FALL_NONE, steps=int(steps), distance=float(x),
                        speed=float(sum_vx / steps) if steps else 0.0, cot=float(cot), cost=float(f),
                        fell_reason=reason, energy=float(energy))

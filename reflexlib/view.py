@@ -4,7 +4,8 @@
 starts on the setup's reference gait; once the pelvis passes x = 5 m the parameters are the
 modulator's P(target), with the target moved toward the commanded speed by 0.005 m/s every 10
 control steps, the rule of :mod:`reflexlib.gait` (same :class:`~reflexlib.gait.GaitProtocol`
-numbers, same compiled :func:`~reflexlib.gait._modulate`, same control step). Without a
+numbers, same compiled :func:`~reflexlib.gait.ramp_toward` and :func:`~reflexlib.gait.modulate`,
+same control step). Without a
 modulator it walks the reference gait and the speed keys do nothing.
 
 Keys: Up / Down command ±0.05 m/s, Space pauses, Backspace or R resets. The overlay shows the
@@ -25,8 +26,8 @@ import time
 from collections import deque
 
 from . import params as P
-from .energy import GRAVITY
-from .gait import GaitProtocol, _coefficients, _modulate
+from .energy import cost_of_transport
+from .gait import GaitProtocol, modulate, modulator_coefficients, ramp_toward
 from .sim import CONTROL_DT, Walker
 from .trial import REFERENCE_VECTORS, Setup
 
@@ -57,7 +58,7 @@ class LiveWalker:
         self.protocol = GaitProtocol() if protocol is None else protocol
         self.modulator = modulator
         if modulator is not None:
-            self._W, self._clip = _coefficients(modulator)
+            self._W, self._clip = modulator_coefficients(modulator)
         else:
             self._W, self._clip = None, False
         self.reference = P.check_params(REFERENCE_VECTORS[self.setup.start], what="reference gait")
@@ -156,15 +157,9 @@ class LiveWalker:
             if self.j_switch is None:
                 self.j_switch = j
             if j % pr.ramp_every == 0:
-                v = self._commanded
-                if self.target < v:
-                    self.target = min(self.target + pr.ramp_step, v)
-                    changed = True
-                elif self.target > v:
-                    self.target = max(self.target - pr.ramp_step, v)
-                    changed = True
+                self.target, changed = ramp_toward(self.target, self._commanded, pr.ramp_step)
         if changed:
-            _modulate(self._W, self.target, self._clip, P.BOUNDS, self.params)
+            modulate(self._W, self.target, self._clip, P.BOUNDS, self.params)
         rate, fall = self.walker.step(self.params)
         self.energy += rate * CONTROL_DT
         self.steps += 1
@@ -200,13 +195,13 @@ class LiveWalker:
         if len(self._strikes) < 2:
             return math.nan
         (_, x0, e0), (_, x1, e1) = self._strikes[0], self._strikes[-1]
-        return (e1 - e0) / (abs(x1 - x0) * GRAVITY * self.mass) if x1 != x0 else math.nan
+        return cost_of_transport(e1 - e0, x1 - x0, self.mass) if x1 != x0 else math.nan
 
     @property
     def cot_total(self) -> float:
         """CoT since the reset (energy from t = 0 over the distance walked)."""
-        d = abs(self.walker.x)
-        return self.energy / (d * GRAVITY * self.mass) if d > 0 else math.nan
+        x = self.walker.x
+        return cost_of_transport(self.energy, x, self.mass) if x != 0 else math.nan
 
     def status(self) -> list[tuple[str, str]]:
         """(title, value) lines for an overlay."""

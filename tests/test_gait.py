@@ -10,7 +10,7 @@ from reflexlib import params as P
 from reflexlib.gait import (SPEED_CONTROL_B, GaitProtocol, Schedule, gait_sweep, generated_gait,
                             retry_offset, speed_control)
 from reflexlib.pwls import Modulator
-from reflexlib.sim import QPOS_COLUMNS, TRACE_COLUMNS
+from reflexlib.trace import QPOS_COLUMNS, TRACE_COLUMNS
 
 PUBLISHED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "published"
 
