@@ -15,7 +15,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
@@ -29,6 +28,7 @@ from . import params as P
 from .parallel import process_pool
 from .energy import cot as cost_of_transport
 from .fingerprint import physics_fingerprint, source_hash
+from .storage import write_atomic
 from .sim import (CONTROL_DT, FALL_NONE, FALL_REASONS, FALL_STOPPED, N_MUSCLES, STOP_SPEED,
                   STOP_WINDOW, control_step, record_vx, stopped, write_trace)
 from .trace import N_TRACE, TRACE_COLUMNS
@@ -466,9 +466,7 @@ def gait_sweep(modulators: dict, targets, *, setup: Setup | None = None,
         nonlocal done
         rows[item[0]] = res
         if item[1] is not None:
-            tmp = item[1].with_suffix(f".tmp{os.getpid()}")
-            tmp.write_text(json.dumps(res))
-            os.replace(tmp, item[1])
+            write_atomic(item[1], lambda p: p.write_text(json.dumps(res)))
         done += 1
         if progress:
             progress(done, total)

@@ -76,9 +76,10 @@ import pyarrow.parquet as pq
 from . import params as P
 from .fingerprint import code_versions, fingerprint_difference, physics_fingerprint
 from .parallel import process_pool
+from .storage import write_atomic
 from .trial import Setup, evaluate
 
-__all__ = ["ChainSettings", "run_chain", "chain_targets", "carry_over", "sampling_covariance",
+__all__ = ["ChainSettings", "run_chain", "chain_targets", "speed_targets", "carry_over", "sampling_covariance",
            "DATASET_COLUMNS", "ChainError", "CheckpointMismatch", "ChainDamaged", "ChainLocked",
            "read_dataset", "new_strategy", "ask_in_bounds", "injected", "MAX_REDRAWS", "INJECT_START",
            "chain_lock", "load_checkpoint", "verify_parts", "start_chain", "finish_target", "chain_status",
@@ -95,14 +96,23 @@ MAX_REDRAWS = 100
 INJECT_START = {"up": 2, "down": 3}
 
 
+def speed_targets(first: float, last: float, step: float) -> tuple:
+    """The targets first, first ± step, … last (m/s, rounded to 1e-6); ``step`` must divide the
+    span."""
+    if not step > 0:
+        raise ValueError(f"the step between targets must be > 0 m/s, got {step}")
+    n = abs(last - first) / step
+    if abs(n - round(n)) > 1e-6:
+        raise ValueError(f"step {step:g} does not divide the span [{first:g}, {last:g}]")
+    s = step if last >= first else -step
+    return tuple(round(first + i * s, 6) for i in range(int(round(n)) + 1))
+
+
 def chain_targets(direction: str, *, up=(1.3, 2.0), down=(1.2, 0.4), step=0.1) -> tuple:
     """The published target lists: "up" 1.3 … 2.0, "down" 1.2 … 0.4 m/s in steps of 0.1."""
     if direction not in ("up", "down"):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
-    a, b = up if direction == "up" else down
-    n = int(round(abs(b - a) / step)) + 1
-    s = step if b >= a else -step
-    return tuple(round(a + i * s, 6) for i in range(n))
+    return speed_targets(*(up if direction == "up" else down), step)
 
 
 @dataclass(frozen=True)
@@ -272,14 +282,6 @@ def chain_status(out) -> dict:
                 control_steps=int(conv["steps"].sum()) if "steps" in conv else None,
                 seconds=seconds, trials_per_s=rate,
                 eta_s=(total - done) / rate if rate == rate and rate > 0 else float("nan"))
-
-
-def _write_atomic(path: Path, write) -> None:
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    write(tmp)
-    with open(tmp, "rb+") as fh:
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
 
 
 def _part_path(out: Path, k: int, target: float) -> Path:
@@ -524,7 +526,7 @@ def finish_target(out: Path, settings: ChainSettings, state: dict) -> None:
     """Write the finished target's part, record its hash, move the state to the next target."""
     k = state["k"]
     part = _part_path(out, k, settings.targets[k])
-    _write_atomic(part, lambda p: write_parquet(_frame(state["rows"]), p))
+    write_atomic(part, lambda p: write_parquet(_frame(state["rows"]), p))
     state["parts"][k] = {"sha256": _file_digest(part), "bytes": part.stat().st_size}
     if k + 1 < len(settings.targets):
         state.update(k=k + 1, gen=0, rows=[],
@@ -552,7 +554,7 @@ def finish_chain(out: Path, settings: ChainSettings, state: dict) -> pd.DataFram
         wall_seconds=float(state["elapsed"]),
         parts={p.name: state["parts"][k]["sha256"] for k, p in enumerate(parts)},
         fingerprint=state.get("fingerprint"), versions=state.get("versions"))
-    _write_atomic(out / "summary.json",
+    write_atomic(out / "summary.json",
                   lambda p: p.write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n"))
     return ds
 
@@ -592,13 +594,13 @@ def _es_seed(settings: ChainSettings, k: int) -> int:
 
 
 def _checkpoint(out: Path, ck: Path, state: dict) -> None:
-    _write_atomic(ck, lambda p: p.write_bytes(pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)))
+    write_atomic(ck, lambda p: p.write_bytes(pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)))
     _write_convergence(out, state)
 
 
 def _write_convergence(out: Path, state: dict) -> None:
     conv = pd.DataFrame(state["convergence"])
-    _write_atomic(out / "convergence.csv", lambda p: conv.to_csv(p, index=False))
+    write_atomic(out / "convergence.csv", lambda p: conv.to_csv(p, index=False))
 
 
 def _file_digest(path: Path) -> str:

@@ -21,7 +21,7 @@ from . import params as P
 from .controller import DELAYS
 from .gait import GaitProtocol
 from .model import BODIES, Body
-from .search import ChainSettings
+from .search import ChainSettings, speed_targets
 from .trial import Setup
 
 __all__ = ["Condition", "condition", "body_from_config", "families", "manifest", "format_A",
@@ -84,10 +84,23 @@ class Condition:
         return max(self.A)
 
 
-def _targets(first: float, last: float, step: float) -> tuple:
-    n = int(round(abs(last - first) / step)) + 1
-    s = step if last >= first else -step
-    return tuple(round(first + i * s, 6) for i in range(n))
+#: At most this many targets per chain (the paper's have 8 and 9).
+MAX_TARGETS = 100
+
+
+def _chains(name: str, ch: dict) -> dict:
+    """The up and down chains' targets of condition ``name`` (config ``chains: {up, down, step}``)."""
+    out = {}
+    for d in ("up", "down"):
+        n = round(abs(ch[d][1] - ch[d][0]) / ch["step"]) + 1
+        if n > MAX_TARGETS:
+            raise ValueError(f"conditions.{name}.chains.step {ch['step']:g} gives {n:,} targets for "
+                             f"the {d} chain {ch[d]} (at most {MAX_TARGETS})")
+        try:
+            out[d] = speed_targets(ch[d][0], ch[d][1], ch["step"])
+        except ValueError as e:
+            raise ValueError(f"conditions.{name}.chains.step: {e} of the {d} chain") from None
+    return out
 
 
 def condition(config: dict, name: str) -> Condition:
@@ -103,20 +116,37 @@ def condition(config: dict, name: str) -> Condition:
                   alpha_c=float(cost["alpha_c"]), alpha_v=float(cost["alpha_v"]),
                   alpha_t=float(cost["alpha_t"]), T=int(c["trial_steps"]),
                   noise_start=int(c["noise_start"]), start=c["start"])
-    ch = c["chains"]
-    chains = {d: _targets(ch[d][0], ch[d][1], ch["step"]) for d in ("up", "down")}
     gp = config.get("gait_protocol", {})
     given = {float(a): str(p) for a, p in c["modulators"].items()} if c.get("modulators") else None
     A = tuple(sorted(given)) if given else tuple(float(a) for a in c["A"])
     if 1.0 not in A:
-        raise ValueError(f"condition {name}: the A values must include 1 (the baseline), got {A}")
-    return Condition(
+        raise ValueError(f"conditions.{name}.A must include 1 (the baseline), got {list(A)}")
+    cot_range = tuple(float(v) for v in c["cot_range"])
+    if not cot_range[0] < cot_range[1]:
+        raise ValueError(f"conditions.{name}.cot_range must be [v_min, v_max] with v_min < v_max, "
+                         f"got {list(cot_range)}")
+    chains = {"up": (), "down": ()} if given else _chains(name, c["chains"])
+    degree = int(c["degree"])
+    n_targets = len(chains["up"]) + len(chains["down"])
+    if not given and degree + 1 > n_targets:
+        # a degree-D fit needs D + 1 distinct speeds; a dataset's samples gather around its targets
+        raise ValueError(f"conditions.{name}.degree {degree} is too high for the samples: a "
+                         f"degree-{degree} modulator needs at least {degree + 1} target speeds, "
+                         f"the chains have {n_targets}")
+    cond = Condition(
         name=name, setup=setup, seeds=(1,) if given else tuple(int(s) for s in c["seeds"]),
         chains=chains, generations=int(c["generations"]), popsize=int(c["popsize"]), mu=int(c["mu"]),
         sigma0=float(c["sigma0"]), A=A, M=int(c["M"]), modulators=given,
-        degree=int(c["degree"]), gait_targets=tuple(float(v) for v in c["gait_targets"]),
-        cot_range=tuple(float(v) for v in c["cot_range"]), max_miss=float(c["max_miss"]),
+        degree=degree, gait_targets=tuple(float(v) for v in c["gait_targets"]),
+        cot_range=cot_range, max_miss=float(c["max_miss"]),
         substitution=bool(c["substitution"]), protocol=GaitProtocol(**gp))
+    if not given:
+        for d in ("up", "down"):          # the chain's own checks (popsize, mu, sigma0, ...)
+            try:
+                cond.chain_settings(cond.seeds[0], d)
+            except ValueError as e:
+                raise ValueError(f"conditions.{name}: {e}") from None
+    return cond
 
 
 def families(cond: Condition, modulators: dict) -> dict:

@@ -8,7 +8,6 @@ R = config["results"]
 PY = sys.executable                      # papermill and scripts run in snakemake's own Python
 ENV = "../envs/reflexlib.yaml"           # used only with --sdm conda
 RUN = list(config["run"])
-MAX_TARGETS = 100                        # per chain; the paper's have 8 and 9
 
 if not R.strip() or os.path.abspath(R) == os.path.abspath(os.sep):
     raise ValueError(f"config: results must name a directory for the run's products, got {R!r}")
@@ -17,35 +16,17 @@ for _name in RUN:
     if _name not in config["conditions"]:
         raise ValueError(f"config: run names condition {_name!r}, which is not under conditions: "
                          f"(have {sorted(config['conditions'])})")
-    _c = config["conditions"][_name]
-    if not _c.get("modulators") and 1 not in _c["A"]:
-        raise ValueError(f"config: conditions.{_name}.A must include 1 (the baseline), got {_c['A']}")
-    if _c["mu"] > _c["popsize"]:
-        raise ValueError(f"config: conditions.{_name}.mu ({_c['mu']}) exceeds popsize ({_c['popsize']})")
-    if not _c["cot_range"][0] < _c["cot_range"][1]:
-        raise ValueError(f"config: conditions.{_name}.cot_range must be [v_min, v_max] with v_min < v_max")
-    if _c.get("modulators"):
-        continue
-    _ch = _c["chains"]
-    for _d in ("up", "down"):
-        _n = abs(_ch[_d][1] - _ch[_d][0]) / _ch["step"]
-        if round(_n) + 1 > MAX_TARGETS:
-            raise ValueError(f"config: conditions.{_name}.chains.step {_ch['step']:g} gives "
-                             f"{round(_n) + 1:,} targets for the {_d} chain {_ch[_d]} (at most {MAX_TARGETS})")
-        if abs(_n - round(_n)) > 1e-6:
-            raise ValueError(f"config: conditions.{_name}.chains.step {_ch['step']:g} does not divide "
-                             f"the {_d} chain's span {_ch[_d]}")
-    # a degree-D fit needs D + 1 distinct speeds; a dataset's samples gather around its targets
-    _targets = sum(round(abs(_ch[d][1] - _ch[d][0]) / _ch["step"]) + 1 for d in ("up", "down"))
-    if _c["degree"] + 1 > _targets:
-        raise ValueError(f"config: conditions.{_name}.degree {_c['degree']} is too high for the "
-                         f"samples: a degree-{_c['degree']} modulator needs at least {_c['degree'] + 1} "
-                         f"target speeds, the chains have {_targets}")
 if config["figure_condition"] not in RUN:
     raise ValueError(f"config: figure_condition {config['figure_condition']!r} is not among the "
                      f"conditions run: {RUN}")
 FIG = config["figure_condition"]
-COND = {name: condition(config, name) for name in RUN}
+# Every check of a condition's values beyond the schema's is the library's (reflexlib.study.condition).
+COND = {}
+for _name in RUN:
+    try:
+        COND[_name] = condition(config, _name)
+    except ValueError as _e:
+        raise ValueError(f"config: {_e}") from None
 #: the conditions that search for their datasets (the others come with given modulators)
 SEARCHED = [c for c in RUN if not COND[c].modulators]
 

@@ -178,8 +178,7 @@ $defs:
         uniqueItems: true
         items: {type: number, minimum: 1}
         default: [1, 10, 100, 10000, 1000000]
-        description: PWLS weights; must include 1 (the baseline)
-        contains: {const: 1}
+        description: PWLS weights; must include 1 (the baseline; reflexlib.study.condition checks it)
       M: {type: integer, minimum: 1, default: 125}
       degree:
         type: integer
