@@ -5,7 +5,9 @@ every value bit for bit: ``evaluate`` noise-free and noisy under three setups (a
 stop), generated gaits (one steady at r = 0 with its whole trace, one that needs the retry),
 speed control (Fig 9 b, and the transitions study's options), the viewer's live walker, a small
 chain's whole dataset and the physics fingerprint of the four setups (which the study's
-checkpoints store: a different one means main's running chains cannot resume).
+checkpoints store: a different one means main's running chains cannot resume), and each
+condition of config.yaml as the workflow builds it (its Setup and its chains' identity, which
+Snakemake compares to decide whether a chain reruns).
 
 The file was written by the code before the refactor (``python tests/test_golden.py >
 tests/golden_bits.json``); regenerate it only for a deliberate change of the physics, and say so.
@@ -109,6 +111,25 @@ def compute_chain(tmp: Path) -> dict:
     return {"rows": len(ds), "digest": digest(ds)}
 
 
+def compute_identity() -> dict:
+    """Every condition of config.yaml as the workflow sees it (validated, defaults filled): its
+    chains' identity (Snakemake reruns a chain whose identity changes) and its Setup."""
+    import yaml
+    from snakemake.utils import validate
+    from reflexlib.study import condition
+    root = HERE.parent
+    config = yaml.safe_load((root / "config.yaml").read_text())
+    validate(config, str(root / "workflow" / "schemas" / "config.schema.yaml"))
+    out = {}
+    for name in config["conditions"]:
+        c = condition(config, name)
+        out[name] = json.dumps(c.setup.to_dict(), sort_keys=True)
+        if not c.modulators:
+            for d in ("up", "down"):
+                out[f"{name}/{d}"] = json.dumps(c.chain_settings(c.seeds[0], d).identity(), sort_keys=True)
+    return out
+
+
 def compute_fingerprint() -> dict:
     return {name: physics_fingerprint(Setup.named(name)) for name in SETUPS}
 
@@ -143,6 +164,10 @@ def test_chain_dataset_bits(tmp_path):
     _same("chain", compute_chain(tmp_path))
 
 
+def test_condition_identity():
+    _same("identity", compute_identity())
+
+
 def test_physics_fingerprint_bits():
     _same("fingerprint", compute_fingerprint())
 
@@ -152,6 +177,7 @@ if __name__ == "__main__":      # writes the golden file's content (a deliberate
     with tempfile.TemporaryDirectory() as d:
         out = {"evaluate": compute_evaluate(), "gait": compute_gait(),
                "speed_control": compute_speed_control(), "live": compute_live(),
-               "chain": compute_chain(Path(d)), "fingerprint": compute_fingerprint()}
+               "chain": compute_chain(Path(d)), "fingerprint": compute_fingerprint(),
+               "identity": compute_identity()}
     json.dump(out, sys.stdout, indent=1, sort_keys=True)
     print()
