@@ -18,10 +18,7 @@ figure_condition: normal
 
 conditions:
   normal:                      # protocol.md §1–§4: 3 datasets
-    body: normal
-    start: normal
-    delay_factor: 1
-    cost: {alpha_c: 5000, alpha_v: 5, alpha_t: 1.0}
+    setup: normal              # body, start vector, delays, cost: a preset of reflexlib.trial.PRESETS
     seeds: [1, 2, 3]
     chains: {up: [1.3, 2.0], down: [1.2, 0.4], step: 0.1}
     generations: 300
@@ -35,22 +32,20 @@ conditions:
     substitution: true
 
   short_body:                  # Fig 18a: the 20%-shorter body; its datasets span ~0.3-1.16 m/s
-    body: short
-    start: short_body
+    setup: short_body          # body short, start short_body
     seeds: [1, 2]
     gait_targets: [0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1]
     cot_range: [0.5, 1.1]
     substitution: false
 
   double_delay:                # Fig 18b: every sensory delay doubled; A up to 10^2 only
-    delay_factor: 2
-    start: double_delay
+    setup: double_delay        # delays (8, 4, 2), start double_delay
     seeds: [1, 2]
     A: [1, 10, 100]
     substitution: false
 
   other_cost:                  # Fig 18c: alpha_c = 2500, alpha_v = 5, alpha_t = 0
-    cost: {alpha_c: 2500, alpha_v: 5, alpha_t: 0}
+    setup: other_cost
     seeds: [1, 2]
     substitution: false
 

@@ -61,9 +61,9 @@ def _parameter_csv(path):
 def cmd_walk(args) -> int:
     import numpy as np
     from . import params as P
-    from .trial import evaluate
+    from .trial import START_VECTORS, evaluate
     vectors = {"reference": P.REFERENCE_GAIT, "start": P.START_MEAN,
-               "short_body": P.SHORT_BODY_GAIT, "double_delay": P.DOUBLE_DELAY_GAIT}
+               **{k: v for k, v in START_VECTORS.items() if k != "normal"}}
     x = vectors[args.params] if args.params in vectors else _parameter_csv(args.params)
     setup = _setup(args)
     lo, hi = PUBLISHED_SPAN
@@ -169,12 +169,14 @@ def cmd_status(args) -> int:
 
 
 def main(argv=None) -> int:
+    from .model import BODIES
+    from .trial import SETUPS
     ap = argparse.ArgumentParser(prog="reflexlib", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
 
     def with_setup(p):
-        p.add_argument("--setup", default="normal",
-                       choices=["normal", "short_body", "double_delay", "other_cost"])
+        p.add_argument("--setup", default="normal", choices=SETUPS,
+                       help="a preset of reflexlib.trial.PRESETS")
         return p
 
     p = with_setup(sub.add_parser("walk", help="one evaluation trial"))
@@ -217,7 +219,7 @@ def main(argv=None) -> int:
     p.set_defaults(func=cmd_gait)
 
     p = sub.add_parser("model", help="print the MJCF of a body")
-    p.add_argument("--body", default="normal", choices=["normal", "short"])
+    p.add_argument("--body", default="normal", choices=sorted(BODIES))
     p.set_defaults(func=cmd_model)
 
     p = with_setup(sub.add_parser("view", help="interactive viewer with speed control"))

@@ -1,8 +1,9 @@
 """The study's conditions as data: a config mapping → Setup, chains, modulator families.
 
 ``config.yaml`` (validated against ``workflow/schemas/config.schema.yaml``) names each condition
-by a body, a delay factor, cost weights, seeds, chain targets, generations, λ, A values, gait
-targets and the ∫CoT speed range; :func:`condition` turns one of them into plain objects the
+by a preset of :data:`reflexlib.trial.PRESETS` (body, start vector, delays, cost weights; its own
+``body``, ``start``, ``delay_factor`` or ``cost`` override them), seeds, chain targets,
+generations, λ, A values, gait targets and the ∫CoT speed range; :func:`condition` turns one of them into plain objects the
 workflow's scripts pass to :mod:`reflexlib.search`, :mod:`reflexlib.pwls` and
 :mod:`reflexlib.gait`. The four of the paper are the defaults (protocol.md §4, Fig 18).
 """
@@ -109,13 +110,22 @@ def condition(config: dict, name: str) -> Condition:
     if name not in conds:
         raise ValueError(f"unknown condition {name!r}; the config has {sorted(conds)}")
     c = conds[name]
-    body = body_from_config(c["body"])
-    cost = c["cost"]
-    setup = Setup(name=name, body=body if not isinstance(c["body"], str) else c["body"],
-                  delays=tuple(int(c["delay_factor"]) * k for k in DELAYS),
-                  alpha_c=float(cost["alpha_c"]), alpha_v=float(cost["alpha_v"]),
-                  alpha_t=float(cost["alpha_t"]), T=int(c["trial_steps"]),
-                  noise_start=int(c["noise_start"]), start=c["start"])
+    # The preset (reflexlib.trial.PRESETS) gives body, start, delays and cost weights; the
+    # condition's own keys override it.
+    kw = {}
+    if "body" in c:
+        kw["body"] = c["body"] if isinstance(c["body"], str) else body_from_config(c["body"])
+    if "start" in c:
+        kw["start"] = c["start"]
+    if "delay_factor" in c:
+        kw["delays"] = tuple(int(c["delay_factor"]) * k for k in DELAYS)
+    if "cost" in c:
+        kw.update({k: float(c["cost"][k]) for k in ("alpha_c", "alpha_v", "alpha_t")})
+    try:
+        setup = Setup.named(c.get("setup", "normal"), name=name, T=int(c["trial_steps"]),
+                            noise_start=int(c["noise_start"]), **kw)
+    except ValueError as e:
+        raise ValueError(f"conditions.{name}: {e}") from None
     gp = config.get("gait_protocol", {})
     given = {float(a): str(p) for a, p in c["modulators"].items()} if c.get("modulators") else None
     A = tuple(sorted(given)) if given else tuple(float(a) for a in c["A"])

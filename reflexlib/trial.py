@@ -24,7 +24,8 @@ from .model import BODIES, Body
 from .sim import (CONTROL_DT, FALL_NONE, FALL_REASONS, FALL_STOPPED, FALL_UNSTABLE, N_MUSCLES,
                   STOP_SPEED, STOP_WINDOW, Walker, control_step, record_vx, stopped)
 
-__all__ = ["Setup", "TrialResult", "evaluate", "walker_for", "SETUPS"]
+__all__ = ["Setup", "TrialResult", "evaluate", "walker_for", "SETUPS", "PRESETS", "START_VECTORS",
+           "REFERENCE_VECTORS"]
 
 
 @dataclass(frozen=True)
@@ -74,30 +75,13 @@ class Setup:
         if self.T < 1:
             raise ValueError(f"Setup.T must be >= 1 control step, got {self.T}")
 
-    # The paper's four conditions (protocol.md §4, Fig 18).
     @classmethod
-    def normal(cls, **kw) -> "Setup":
-        return cls(**kw)
-
-    @classmethod
-    def short_body(cls, **kw) -> "Setup":
-        return cls(**{"name": "short_body", "body": "short", "start": "short_body", **kw})
-
-    @classmethod
-    def double_delay(cls, **kw) -> "Setup":
-        return cls(**{"name": "double_delay", "delays": tuple(2 * k for k in DELAYS),
-                      "start": "double_delay", **kw})
-
-    @classmethod
-    def other_cost(cls, **kw) -> "Setup":
-        return cls(**{"name": "other_cost", "alpha_c": 2500.0, "alpha_v": 5.0, "alpha_t": 0.0, **kw})
-
-    @classmethod
-    def named(cls, name: str, **kw) -> "Setup":
-        """A preset by name: "normal", "short_body", "double_delay" or "other_cost"."""
-        if name not in SETUPS:
-            raise ValueError(f"unknown setup {name!r}; known: {sorted(SETUPS)}")
-        return getattr(cls, name)(**kw)
+    def named(cls, preset: str, /, **kw) -> "Setup":
+        """The preset ``preset`` of :data:`PRESETS`: its fields, then ``kw`` (the name is the
+        preset's unless ``kw`` gives one)."""
+        if preset not in PRESETS:
+            raise ValueError(f"unknown setup {preset!r}; known: {sorted(PRESETS)}")
+        return cls(**{"name": preset, **PRESETS[preset], **kw})
 
     @property
     def start_mean(self) -> np.ndarray:
@@ -115,11 +99,37 @@ class Setup:
         return d
 
 
+#: The start vectors by name: the start mean of the searches (controller.md) ...
 START_VECTORS = {"normal": P.START_MEAN, "short_body": P.SHORT_BODY_GAIT,
                  "double_delay": P.DOUBLE_DELAY_GAIT}
+#: ... and the reference gait of the generated gaits under the same name.
 REFERENCE_VECTORS = {"normal": P.REFERENCE_GAIT, "short_body": P.SHORT_BODY_GAIT,
                      "double_delay": P.DOUBLE_DELAY_GAIT}
-SETUPS = ("normal", "short_body", "double_delay", "other_cost")
+
+#: The one registry of the paper's conditions (protocol.md §4, Fig 18): each preset is the Setup
+#: fields that differ from the defaults. ``Setup.named(name)`` and ``Setup.<name>()`` build them,
+#: the config's conditions name one as ``setup:`` (:func:`reflexlib.study.condition`) and the
+#: CLI's ``--setup`` offers them; a new condition is one entry here.
+PRESETS = {
+    "normal": {},
+    "short_body": {"body": "short", "start": "short_body"},
+    "double_delay": {"delays": tuple(2 * k for k in DELAYS), "start": "double_delay"},
+    "other_cost": {"alpha_c": 2500.0, "alpha_v": 5.0, "alpha_t": 0.0},
+}
+SETUPS = tuple(PRESETS)
+
+
+def _preset_constructor(name: str):
+    def make(cls, **kw) -> Setup:
+        return cls.named(name, **kw)
+    make.__name__ = make.__qualname__ = name
+    make.__doc__ = f"The {name!r} preset of :data:`PRESETS` ({PRESETS[name] or 'the defaults'}), then ``kw``."
+    return classmethod(make)
+
+
+for _name in PRESETS:           # Setup.normal(), Setup.short_body(), ...
+    setattr(Setup, _name, _preset_constructor(_name))
+del _name
 
 
 @dataclass(frozen=True)

@@ -124,11 +124,16 @@ $defs:
     type: object
     additionalProperties: false
     properties:
-      body:
+      setup:
+        type: string
         default: normal
-        description: '"normal", "short" (the published 20%-shorter body) or {scale: s} (every sagittal length and mass times s)'
+        description: >
+          a preset of reflexlib.trial.PRESETS (normal, short_body, double_delay, other_cost): the
+          body, start vector, delays and cost weights that the keys below override
+      body:
+        description: '"normal", "short" (the published 20%-shorter body; reflexlib.model.BODIES) or {scale: s} (every sagittal length and mass times s); default: the preset''s'
         oneOf:
-          - {type: string, enum: [normal, short]}
+          - {type: string}
           - type: object
             additionalProperties: false
             required: [scale]
@@ -140,14 +145,14 @@ $defs:
               l0: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 8, maxItems: 8}
       start:
         type: string
-        enum: [normal, short_body, double_delay]
-        default: normal
-        description: start mean of the searches and reference gait of the generated gaits
-      delay_factor: {type: integer, minimum: 1, maximum: 8, default: 1}
+        description: >
+          start mean of the searches and reference gait of the generated gaits, a name of
+          reflexlib.trial.START_VECTORS; default: the preset's
+      delay_factor: {type: integer, minimum: 1, maximum: 8, description: "every delay times this (default: the preset's delays)"}
       cost:
         type: object
         additionalProperties: false
-        default: {alpha_c: 5000, alpha_v: 5, alpha_t: 1.0}
+        description: "the cost weights (default: the preset's)"
         properties:
           alpha_c: {type: number, minimum: 0, default: 5000}
           alpha_v: {type: number, minimum: 0, default: 5}
