@@ -33,6 +33,7 @@ __all__ = [
     "CotCurve", "cot_curve", "integrated_cot", "relative_integrated_cot", "substitution_ranking",
     "stance_phases", "gait_cycles", "cycle_average", "swing_profile", "muscle_energy", "HUMAN_GROUP_SPEEDS",
     "HUMAN_VARIABLES", "read_human_gait", "cross_correlation", "model_to_clinical_angles",
+    "relative_cot_table", "curve_notes",
 ]
 
 
@@ -368,4 +369,58 @@ def model_to_clinical_angles(hip=None, knee=None, ankle=None) -> dict:
     for name, q, sign in (("hip", hip, 1.0), ("knee", knee, -1.0), ("ankle", ankle, 1.0)):
         if q is not None:
             out[name] = sign * np.degrees(np.asarray(q, dtype=float))
+    return out
+
+
+# ---- the ∫CoT tables of notebooks 04, 05 and 06 ----------------------------------------------------
+def relative_cot_table(table: pd.DataFrame, *, key: str, baseline, v_range, max_miss,
+                       dataset: str = "dataset") -> pd.DataFrame:
+    """:func:`reflexlib.analysis.relative_integrated_cot` as one flat table: ``key``, ``mean``,
+    ``std``, ``n``, ``rel_dataset{d}`` (relative), ``int_dataset{d}`` (absolute ∫CoT), ``v_min``,
+    ``v_max``, ``max_miss`` and, per dataset, the targets left out of the fit
+    (``excluded_dataset{d}``: steady but missing the target by more than ``max_miss``;
+    ``unsteady_dataset{d}``: fell). A table from which nothing can be computed (no baseline rows,
+    no fits) gives NaN rows instead of an error."""
+    keys = list(pd.unique(table[key])) if len(table) else []
+    try:
+        rel = relative_integrated_cot(table, baseline=baseline, key=key, dataset=dataset,
+                                         v_range=v_range, max_miss=max_miss)
+        ints = rel.attrs["integrals"]
+    except (KeyError, ValueError) as e:
+        print(f"relative ∫CoT not computed ({type(e).__name__}: {e})")
+        rel = pd.DataFrame({"mean": np.nan, "std": np.nan, "n": 0}, index=pd.Index(keys, name=key))
+        ints = pd.DataFrame(index=rel.index)
+    out = rel[["mean", "std", "n"]].copy()
+    out.index.name = key
+    for d in [c for c in rel.columns if c not in ("mean", "std", "n")]:
+        out[f"rel_dataset{d}"] = rel[d]
+    for d in ints.columns:
+        out[f"int_dataset{d}"] = ints[d]
+    out["v_min"], out["v_max"], out["max_miss"] = float(v_range[0]), float(v_range[1]), max_miss
+    notes = curve_notes(table, key=key, max_miss=max_miss, dataset=dataset)
+    for d in (pd.unique(table[dataset]) if len(table) else []):
+        for what in ("excluded", "unsteady"):
+            out[f"{what}_dataset{d}"] = [notes.get((k, d), {}).get(what, "") for k in out.index]
+    out = out.reset_index()
+    out.attrs = {}          # the analysis attrs hold DataFrames, which pandas cannot compare
+    return out
+
+
+def curve_notes(table: pd.DataFrame, *, key: str, max_miss, dataset: str = "dataset") -> dict:
+    """{(key, dataset): {"excluded": "1.3 1.4", "unsteady": "0.75", "n": 8}}: which targets each
+    CoT curve of :func:`reflexlib.analysis.cot_curve` leaves out (``n``: gaits used, 0 when no curve
+    can be fitted)."""
+    out = {}
+    if not len(table):
+        return out
+    for (k, d), g in table.groupby([key, dataset], sort=False):
+        steady = g["steady"].astype(bool)
+        miss = steady & ((g["speed"] - g["target"]).abs() > max_miss) if max_miss is not None \
+            else steady & False
+        try:
+            n = cot_curve(g, max_miss=max_miss).n
+        except ValueError:
+            n = 0
+        out[k, d] = {"excluded": " ".join(f"{t:g}" for t in g.loc[miss, "target"]),
+                     "unsteady": " ".join(f"{t:g}" for t in g.loc[~steady, "target"]), "n": n}
     return out

@@ -16,7 +16,7 @@ import hashlib
 import json
 import math
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -294,7 +294,8 @@ class Schedule:
     """A target-speed schedule: plateaus joined by ramps (Fig 9).
 
     ``knots`` are (hold seconds, speed) pairs: hold each speed for its seconds, then ramp to the
-    next at ``rate`` m/s per second. ``Schedule.from_function(f, duration)`` wraps any f(t).
+    next at ``rate`` m/s per second. Any other schedule is an array of commanded speeds per control
+    step (:func:`speed_control` takes both).
     """
 
     knots: tuple
@@ -324,11 +325,6 @@ class Schedule:
     @property
     def duration(self) -> float:
         return len(self.samples()) * CONTROL_DT
-
-    @staticmethod
-    def from_function(f: Callable[[float], float], duration: float) -> np.ndarray:
-        t = np.arange(int(round(duration / CONTROL_DT))) * CONTROL_DT
-        return np.array([_check_speed(f(x), "schedule speed") for x in t])
 
 
 #: Fig 9 (a): 0.75 → 1.6 → 0.75 m/s with 10 s plateaus, ramps of 0.05 m/s per second.

@@ -170,7 +170,7 @@ class Params:
         return "Params(" + ", ".join(f"{n}={v:.6g}" for n, v in zip(NAMES, self.values)) + ")"
 
     def __dir__(self):
-        return list(NAMES) + ["values", "replace", "to_dict", "from_dict", "in_bounds"]
+        return list(NAMES) + ["values", "replace", "to_dict", "from_dict"]
 
     def replace(self, **changes) -> "Params":
         unknown = set(changes) - set(INDEX)
@@ -191,6 +191,3 @@ class Params:
         if missing or unknown:
             raise ValueError(f"parameter dict: missing {missing}, unknown {unknown}")
         return cls([d[n] for n in NAMES])
-
-    def in_bounds(self) -> bool:
-        return bool(np.all((self.values >= BOUNDS[:, 0]) & (self.values <= BOUNDS[:, 1])))

@@ -7,9 +7,8 @@ row, ``mj_forward``, render. Nothing here steps the simulation.
 Public API
 ----------
 ``gl_backend()``
-    The OpenGL backend in use ("egl", "osmesa", or the user's ``MUJOCO_GL``); raises
-    :class:`RenderUnavailable` (a ``RuntimeError``) naming the backends tried and the Debian
-    packages to install when no GL context can be made. Importing this module needs no GL.
+    The OpenGL backend in use (:mod:`reflexlib.gl`, which chooses it); raises
+    :class:`RenderUnavailable` when no GL context can be made. Importing this module needs no GL.
 ``render_frames(trace, times, ...)``
     RGB frames (``uint8``, ``(height, width, 3)``) at the trace rows nearest ``times``.
 ``snapshot_strip(trace, every=0.25, start=None, n=8, ...)``
@@ -34,162 +33,23 @@ casts shadows only a few metres around it).
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
+from .analysis import gait_cycles
+from .gl import RenderUnavailable, gl_backend, renderer
+from .model import build_model
+from .trace import QPOS_COLUMNS
+
 __all__ = ["RenderUnavailable", "gl_backend", "render_frames", "snapshot_strip", "stack_images",
            "save_image", "write_video", "measured_speed", "nearest_rows", "draw_text"]
 
-#: Debian packages that make each headless backend work.
-PACKAGES = {
-    "egl": "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1 libopengl0",
-    "osmesa": "libosmesa6",
-}
-#: Backends tried, in order, when MUJOCO_GL is not set.
-AUTO_BACKENDS = ("egl", "osmesa")
 VIDEO_SUFFIXES = (".mp4", ".m4v", ".mov", ".mkv")
-
-
-class RenderUnavailable(RuntimeError):
-    """No OpenGL context could be made for off-screen rendering."""
-
-
-def _help() -> str:
-    return ("Install a headless OpenGL backend, e.g. on Debian/Ubuntu "
-            f"`apt-get install -y {PACKAGES['egl']}` (MUJOCO_GL=egl, Mesa on the CPU or a GPU) "
-            f"or `apt-get install -y {PACKAGES['osmesa']}` (MUJOCO_GL=osmesa, software), "
-            "or set MUJOCO_GL to a backend that works here.")
-
-
-# ---- choosing the GL backend ---------------------------------------------------------------------
-_PROBE = r"""
-import mujoco
-m = mujoco.MjModel.from_xml_string(
-    "<mujoco><worldbody><light pos='0 0 1'/><geom type='sphere' size='0.1'/></worldbody></mujoco>")
-d = mujoco.MjData(m)
-mujoco.mj_forward(m, d)
-with mujoco.Renderer(m, 8, 8) as r:
-    r.update_scene(d)
-    img = r.render()
-print("ok", img.shape)
-"""
-
-_state: dict = {"backend": None, "error": None}
-
-
-def _probe(backend: str, user_platform: str | None) -> str | None:
-    """Try ``backend`` in a fresh interpreter (PyOpenGL binds one platform per process, so a
-    failed attempt here cannot spoil the next). Returns None if it rendered, else the reason."""
-    env = dict(os.environ, MUJOCO_GL=backend)
-    if user_platform is None:
-        env.pop("PYOPENGL_PLATFORM", None)
-    try:
-        p = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
-                           text=True, timeout=120)
-    except (OSError, subprocess.TimeoutExpired) as e:
-        return f"probe failed: {e}"
-    if p.returncode == 0 and "ok" in p.stdout:
-        return None
-    lines = [ln.strip() for ln in (p.stderr or p.stdout).splitlines() if ln.strip()]
-    return lines[-1] if lines else f"exit code {p.returncode}"
-
-
-def _activate(backend: str) -> None:
-    """Make ``mujoco.Renderer`` in this process use ``backend``.
-
-    MuJoCo picks its GL context class when it is first imported, from MUJOCO_GL; if that happened
-    before the choice was made here, swap the class (possible while PyOpenGL has not bound a
-    different platform)."""
-    try:
-        from mujoco.rendering.classic import gl_context as glc
-    except ImportError:                                    # older layouts
-        import mujoco.gl_context as glc
-    import mujoco
-    os.environ["MUJOCO_GL"] = backend                     # for child processes
-    if getattr(glc, "_MUJOCO_GL", None) == backend and getattr(glc, "GLContext", None):
-        return
-    try:
-        if backend == "egl":
-            from mujoco.egl import GLContext
-        elif backend == "osmesa":
-            from mujoco.osmesa import GLContext
-        else:
-            from mujoco.glfw import GLContext
-    except (ImportError, RuntimeError, OSError, AttributeError) as e:
-        raise RenderUnavailable(
-            f"MUJOCO_GL={backend} works in a fresh Python, but this process cannot switch to it "
-            f"({type(e).__name__}: {e}); set MUJOCO_GL={backend} before starting Python.") from e
-    glc.GLContext = GLContext
-    mujoco.GLContext = GLContext
-
-
-def gl_backend(*, refresh: bool = False) -> str:
-    """The OpenGL backend for off-screen rendering, chosen once per process.
-
-    A non-empty ``MUJOCO_GL`` is the user's choice and is the only one tried; otherwise EGL, then
-    OSMesa. Each is tried by rendering a tiny scene in a subprocess (about a second, once). Raises
-    :class:`RenderUnavailable` naming the backends tried, why they failed, and what to install.
-    """
-    if not refresh:
-        if _state["backend"]:
-            return _state["backend"]
-        if _state["error"]:
-            raise RenderUnavailable(_state["error"])
-    _state["backend"] = _state["error"] = None
-    user = os.environ.get("MUJOCO_GL", "").strip().lower()
-    if user in ("disable", "disabled", "off", "false", "0"):
-        _state["error"] = f"rendering is disabled (MUJOCO_GL={user}). " + _help()
-        raise RenderUnavailable(_state["error"])
-    candidates = (user,) if user else AUTO_BACKENDS
-    user_platform = os.environ.get("PYOPENGL_PLATFORM") or None
-    if not user and user_platform and user_platform.lower() in AUTO_BACKENDS:
-        # PyOpenGL is already bound to one of them (e.g. mujoco.egl was imported): keep it.
-        candidates = (user_platform.lower(),)
-    failures = []
-    for b in candidates:
-        why = _probe(b, user_platform)
-        if why is None:
-            _activate(b)
-            _state["backend"] = b
-            return b
-        failures.append(f"MUJOCO_GL={b}: {why}")
-    tried = ", ".join(candidates)
-    origin = (f"tried MUJOCO_GL={user}, as set in the environment" if user
-              else f"MUJOCO_GL is unset; tried {tried}")
-    _state["error"] = (f"no OpenGL context for off-screen rendering ({origin}): "
-                       + "; ".join(failures) + ". " + _help())
-    raise RenderUnavailable(_state["error"])
-
-
-@contextmanager
-def _renderer(model, height: int, width: int, *, shadows: bool = True, reflection: bool = True):
-    """A ``mujoco.Renderer`` (closed afterwards), the model's offscreen buffer grown if needed."""
-    backend = gl_backend()
-    import mujoco
-    height, width = int(height), int(width)
-    if height < 1 or width < 1:
-        raise ValueError(f"image size must be positive, got {width}x{height}")
-    g = model.vis.global_
-    g.offwidth, g.offheight = max(g.offwidth, width), max(g.offheight, height)
-    try:
-        r = mujoco.Renderer(model, height, width)
-    except Exception as e:              # noqa: BLE001 - any failure to make a context
-        raise RenderUnavailable(f"could not create a GL context with MUJOCO_GL={backend}: "
-                                f"{type(e).__name__}: {e}. " + _help()) from e
-    with r:
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = bool(reflection)
-        yield r
 
 
 # ---- traces -------------------------------------------------------------------------------------
 def _qpos(trace) -> np.ndarray:
-    from .sim import QPOS_COLUMNS
     missing = [c for c in QPOS_COLUMNS if c not in trace.columns]
     if missing or "time" not in trace.columns:
         if "time" not in trace.columns:
@@ -229,7 +89,6 @@ def measured_speed(trace, *, leg: str = "r", window: float = 1.0) -> np.ndarray:
     strike, :func:`reflexlib.analysis.gait_cycles`) on, Δx/Δt over that cycle. Before the first
     complete cycle, the mean v_x over the preceding ``window`` seconds.
     """
-    from .analysis import gait_cycles
     t = trace["time"].to_numpy(dtype=float)
     x = trace["x"].to_numpy(dtype=float)
     vx = trace["vx"].to_numpy(dtype=float)
@@ -263,7 +122,6 @@ def _model(body):
     """The body's model for rendering: world lights follow the walker (the model's sun sits at
     x = 0, and its shadow map covers only a few metres around it)."""
     import mujoco
-    from .model import build_model
     m = build_model(body)
     for i in range(m.nlight):
         if m.light_bodyid[i] == 0 and m.light_mode[i] == mujoco.mjtCamLight.mjCAMLIGHT_FIXED:
@@ -283,7 +141,7 @@ def render_frames(trace, times, *, body="normal", width: int = 640, height: int 
     d = mujoco.MjData(m)
     cam = _camera(m, camera)
     frames = []
-    with _renderer(m, height, width, shadows=shadows, reflection=reflection) as r:
+    with renderer(m, height, width, shadows=shadows, reflection=reflection) as r:
         for i in rows:
             _set_pose(m, d, q[i])
             r.update_scene(d, cam)
@@ -402,7 +260,7 @@ def snapshot_strip(trace, *, every: float = 0.25, start: float | None = None, n:
         if not tendons:
             opt.tendongroup[:] = 0
         pert = mujoco.MjvPerturb()
-        with _renderer(m, height, width, shadows=shadows) as r:
+        with renderer(m, height, width, shadows=shadows) as r:
             scn = r.scene
             for k, i in enumerate(rows):
                 _set_pose(m, d, q[i])
@@ -511,7 +369,7 @@ def write_video(path, trace, *, fps: float = 30, speedup: float = 1.0, overlay: 
     writer = _mp4_writer(path, width, height, fps) if suffix != ".gif" else None
     written = 0
     try:
-        with _renderer(m, height, width, shadows=shadows, reflection=reflection) as r:
+        with renderer(m, height, width, shadows=shadows, reflection=reflection) as r:
             for k, i in enumerate(rows):
                 _set_pose(m, d, q[i])
                 r.update_scene(d, cam)

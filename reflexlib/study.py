@@ -9,14 +9,7 @@ workflow's scripts pass to :mod:`reflexlib.search`, :mod:`reflexlib.pwls` and
 """
 from __future__ import annotations
 
-import datetime
-import json
-import os
-import platform
-import subprocess
 from dataclasses import dataclass, field
-from importlib import metadata
-from pathlib import Path
 
 from . import params as P
 from .controller import DELAYS
@@ -25,7 +18,7 @@ from .model import BODIES, Body
 from .search import ChainSettings, speed_targets
 from .trial import Setup
 
-__all__ = ["Condition", "condition", "body_from_config", "families", "manifest", "format_A",
+__all__ = ["Condition", "condition", "body_from_config", "families", "format_A",
            "FAMILIES"]
 
 #: Gait families of one dataset: the A series (Fig 10), the 56 single substitutions (Figs 11–12),
@@ -180,33 +173,3 @@ def families(cond: Condition, modulators: dict) -> dict:
         "all": top,
     }
     return out
-
-
-def _git(*args) -> str | None:
-    try:
-        return subprocess.run(["git", *args], capture_output=True, text=True, check=True,
-                              cwd=Path(__file__).resolve().parent).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
-def manifest(config: dict, durations: dict | None = None) -> dict:
-    """What a set of results depends on: config, commit, date, package versions, durations."""
-    pkgs = {}
-    for name in ("mujoco", "numpy", "numba", "cma", "pandas", "pyarrow", "matplotlib", "snakemake",
-                 "papermill", "reflexlib"):
-        try:
-            pkgs[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            pkgs[name] = None
-    status = _git("status", "--porcelain", "--untracked-files=no")
-    return {
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "commit": _git("rev-parse", "HEAD"),
-        "dirty": bool(status) if status is not None else None,
-        "machine": {"platform": platform.platform(), "python": platform.python_version(),
-                    "cpus": os.cpu_count()},
-        "packages": pkgs,
-        "config": json.loads(json.dumps(config, default=str)),
-        "durations_s": durations or {},
-    }

@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from reflexlib import params as P
+from reflexlib import gl as GL
 from reflexlib import render as R
 from reflexlib.gait import GaitProtocol, generated_gait
 from reflexlib.pwls import Modulator
@@ -159,8 +160,8 @@ def test_measured_speed(trace):
 
 
 def test_backend_error_names_packages(monkeypatch):
-    monkeypatch.setitem(R._state, "backend", None)
-    monkeypatch.setitem(R._state, "error", None)
+    monkeypatch.setitem(GL._state, "backend", None)
+    monkeypatch.setitem(GL._state, "error", None)
     monkeypatch.setenv("MUJOCO_GL", "disable")
     with pytest.raises(R.RenderUnavailable, match="libegl1.*libosmesa6"):
         R.gl_backend()

@@ -4,7 +4,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from reflexlib.study import condition, manifest
+from reflexlib.provenance import manifest
+from reflexlib.study import condition
 
 sm = snakemake  # noqa: F821
 R = Path(sm.params.results)
