@@ -1,7 +1,9 @@
 # Shared names and checks. Conditions are data (config.yaml); everything below follows from them.
+import json
 import os
 import shlex
 
+from reflexlib.figure_runs import run_names
 from reflexlib.study import FAMILIES, condition, format_A
 
 R = config["results"]
@@ -39,7 +41,7 @@ def A_values(cond):
     return [format_A(a) for a in COND[cond].A]
 
 
-def modulator_source(cond, seed, A):
+def get_modulator_source(cond, seed, A):
     """A modulator's input: the given CSV of a condition with given modulators, else its dataset."""
     given = COND[cond].modulators
     if given:
@@ -51,7 +53,7 @@ def families(cond):
     return [f for f in FAMILIES if f != "substitution" or COND[cond].substitution]
 
 
-def all_gait_tables(cond):
+def get_gait_tables(cond):
     return [f"{R}/{cond}/gaits/seed{s}_{fam}.csv" for s in seeds(cond) for fam in families(cond)]
 
 
@@ -60,11 +62,32 @@ def chain_identity(cond, seed, direction):
     return json.dumps(COND[cond].chain_settings(int(seed), direction).identity(), sort_keys=True)
 
 
+def get_modulator(cond, seed, A):
+    """The modulator CSV of one dataset and A (A as in file names: format_A)."""
+    return f"{R}/{cond}/modulators/seed{seed}_A{A}.csv"
+
+
+def get_figure_runs():
+    """The traced runs notebooks 03 and 05 plot (reflexlib.figure_runs): their summary table and
+    one Parquet trace per run."""
+    folder = f"{R}/{FIG}/figure_runs"
+    return [f"{folder}/summary.csv"] + [f"{folder}/{n}.parquet" for n in run_names(config["figures"])]
+
+
+def get_inputs_json(wildcards, input):
+    """A rule's named inputs as JSON {name: path or [paths]}: the paths a notebook reads, passed
+    as its papermill parameter inputs_json (notebooks build no path patterns of their own)."""
+    return json.dumps({k: (str(v) if isinstance(v, str) else [str(x) for x in v])
+                       for k, v in input.items()})
+
+
 def notebook_cmd(name):
-    # -p results ... passes the run's locations; the notebook reads config itself for the rest
-    # every path is quoted (:q): a results path with a space or a ';' stays one argument
+    # -p results ... passes the run's locations, -p inputs_json the rule's named inputs; the
+    # notebook reads config itself for the rest. Every path is quoted (:q): a results path with
+    # a space or a ';' stays one argument
     return (f"{shlex.quote(PY)} -m papermill notebooks/{name}.ipynb {{output.nb:q}} -k python3 "
             "-p results {params.results:q} -p config_json {input.cfg:q} "
+            "-p inputs_json {params.inputs:q} "
             "--cwd . --log-output --no-progress-bar > {log:q} 2>&1")
 
 

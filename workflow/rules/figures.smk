@@ -36,6 +36,7 @@ rule nb_dataset:
         table=f"{TABS}/dataset_summary.csv",
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
+        inputs=get_inputs_json,
     log:
         f"{R}/logs/nb_dataset.log",
     conda:
@@ -55,6 +56,7 @@ rule nb_pwls:
         fig4=f"{FIGS}/fig04_modulator.png",
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
+        inputs=get_inputs_json,
     log:
         f"{R}/logs/nb_pwls.log",
     conda:
@@ -63,10 +65,31 @@ rule nb_pwls:
         notebook_cmd("02_pwls")
 
 
+rule figure_traces:
+    """The traced runs of Figs 7-9 and 15-17 (reflexlib.figure_runs), so that notebooks 03 and
+    05 only plot."""
+    input:
+        base=lambda w: get_modulator(FIG, seeds(FIG)[0], format_A(1)),
+        top=lambda w: get_modulator(FIG, seeds(FIG)[0], format_A(COND[FIG].A_max)),
+    output:
+        summary=get_figure_runs()[0],
+        traces=get_figure_runs()[1:],
+    log:
+        f"{R}/logs/figure_traces.log",
+    params:
+        figures=json.dumps(config["figures"], sort_keys=True),
+        setup=lambda w: json.dumps(COND[FIG].setup.to_dict(), sort_keys=True),
+        protocol=lambda w: str(COND[FIG].protocol),
+    conda:
+        ENV
+    script:
+        "../scripts/figure_traces.py"
+
+
 rule nb_gaits:
     input:
         cfg=f"{R}/config.json",
-        mods=lambda w: [f"{R}/{FIG}/modulators/seed{seeds(FIG)[0]}_A{a}.csv" for a in A_values(FIG)],
+        runs=get_figure_runs()[0],
     output:
         nb=f"{NB}/03_gaits.ipynb",
         fig7=f"{FIGS}/fig07_snapshots.png",
@@ -76,6 +99,7 @@ rule nb_gaits:
         table9=f"{TABS}/fig09_tracking.csv",
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
+        inputs=get_inputs_json,
     log:
         f"{R}/logs/nb_gaits.log",
     conda:
@@ -95,6 +119,7 @@ rule nb_cot:
         gaits=f"{TABS}/generated_gaits.csv",
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
+        inputs=get_inputs_json,
     log:
         f"{R}/logs/nb_cot.log",
     conda:
@@ -108,7 +133,8 @@ rule nb_circuits:
         cfg=f"{R}/config.json",
         gaits=lambda w: [f"{R}/{FIG}/gaits/seed{s}_{fam}.csv" for s in seeds(FIG)
                          for fam in families(FIG) if fam != "A"],
-        mods=lambda w: [f"{R}/{FIG}/modulators/seed{seeds(FIG)[0]}_A{a}.csv" for a in A_values(FIG)],
+        mods=lambda w: [get_modulator(FIG, seeds(FIG)[0], a) for a in A_values(FIG)],
+        runs=get_figure_runs()[0],
     output:
         nb=f"{NB}/05_circuits.ipynb",
         fig11=f"{FIGS}/fig11_substitution.png",
@@ -121,6 +147,7 @@ rule nb_circuits:
         energy=f"{TABS}/fig15_muscle_energy.csv",
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
+        inputs=get_inputs_json,
     log:
         f"{R}/logs/nb_circuits.log",
     conda:
@@ -139,6 +166,7 @@ rule nb_robustness:
         table=f"{TABS}/fig18_robustness.csv",
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
+        inputs=get_inputs_json,
     log:
         f"{R}/logs/nb_robustness.log",
     conda:

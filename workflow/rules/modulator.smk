@@ -3,7 +3,7 @@
 
 rule modulator:
     input:
-        lambda w: modulator_source(w.cond, w.seed, w.A),
+        lambda w: get_modulator_source(w.cond, w.seed, w.A),
     output:
         f"{R}/{{cond}}/modulators/seed{{seed}}_A{{A}}.csv",
     log:

@@ -46,6 +46,7 @@ rule nb_transitions:
         headline=f"{R}/tables/transitions_headline.csv",
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
+        inputs=get_inputs_json,
     log:
         f"{R}/logs/nb_transitions.log",
     conda:

@@ -1,0 +1,91 @@
+"""The traced runs that the figures of notebooks 03 and 05 plot (Figs 7-9 and 15-17).
+
+The notebooks only plot: the workflow's rule ``figure_traces`` runs these gaits once
+(:func:`figure_runs`), stores each trace as Parquet beside one summary table
+(:func:`write_runs`), and the notebooks read them back (:func:`read_runs`), so a plotting tweak
+reruns no simulation. The runs of the figure condition's first dataset:
+
+* ``gait_<v>``: the A = 1 modulator's generated gait at each ``figures.fig8_speeds`` v (Figs 7, 8);
+* ``speed_control_A``, ``speed_control_B``: Fig 9's schedules, when ``figures.speed_control``;
+* ``fig15_A1``, ``fig15_circuits12``, ``fig15_Amax``: the generated gaits at ``figures.fig15_speed``
+  of the A = 1 modulator, of it with circuits 1 and 2 taken from the largest A, and of the
+  largest A's (Figs 15-17).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pandas as pd
+
+from . import params as P
+from .gait import SPEED_CONTROL_A, SPEED_CONTROL_B, GaitResult, generated_gait, speed_control
+from .search import write_parquet
+
+__all__ = ["run_names", "figure_runs", "write_runs", "read_runs", "SUMMARY_COLUMNS"]
+
+SUMMARY_COLUMNS = ["name", "v_tar", "steady", "speed", "cot", "distance", "steps", "fell_reason",
+                   "offset", "attempts"]
+SCHEDULES = {"A": SPEED_CONTROL_A, "B": SPEED_CONTROL_B}
+
+
+def run_names(figures: dict) -> list[str]:
+    """The runs' names for the config's ``figures`` section (the rule's outputs follow them)."""
+    names = [f"gait_{float(v):g}" for v in figures["fig8_speeds"]]
+    if figures["speed_control"]:
+        names += [f"speed_control_{k}" for k in SCHEDULES]
+    return names + ["fig15_A1", "fig15_circuits12", "fig15_Amax"]
+
+
+def figure_runs(cond, modulators: dict, figures: dict, *, progress=None) -> dict[str, GaitResult]:
+    """Every run of :func:`run_names` with its trace, for condition ``cond``
+    (:class:`reflexlib.study.Condition`) and ``modulators`` {A: Modulator} (A = 1 and the largest
+    A needed). ``progress(name)`` is called as each run finishes."""
+    base, top = modulators[1.0], modulators[cond.A_max]
+    kw = dict(setup=cond.setup, protocol=cond.protocol)
+    jobs = {f"gait_{float(v):g}": (generated_gait, base, float(v)) for v in figures["fig8_speeds"]}
+    if figures["speed_control"]:
+        jobs.update({f"speed_control_{k}": (speed_control, base, s) for k, s in SCHEDULES.items()})
+    v15 = float(figures["fig15_speed"])
+    jobs.update({"fig15_A1": (generated_gait, base, v15),
+                 "fig15_circuits12": (generated_gait, base.replace(list(P.CIRCUIT_1 + P.CIRCUIT_2), top), v15),
+                 "fig15_Amax": (generated_gait, top, v15)})
+    out = {}
+    for name, (run, mod, arg) in jobs.items():
+        out[name] = run(mod, arg, trace=True, **kw) if run is generated_gait else run(mod, arg, **kw)
+        if progress:
+            progress(name)
+    return out
+
+
+def write_runs(runs: dict[str, GaitResult], summary) -> list[Path]:
+    """Each run's trace as ``<name>.parquet`` beside ``summary`` (a CSV with
+    :data:`SUMMARY_COLUMNS`, one row per run). Returns the files written."""
+    summary = Path(summary)
+    rows, files = [], []
+    for name, g in runs.items():
+        f = summary.with_name(f"{name}.parquet")
+        write_parquet(g.trace, f)
+        files.append(f)
+        rows.append(dict(name=name, **{k: getattr(g, k) for k in SUMMARY_COLUMNS[1:]}))
+    pd.DataFrame(rows, columns=SUMMARY_COLUMNS).to_csv(summary, index=False)
+    return files + [summary]
+
+
+def read_runs(summary) -> dict[str, GaitResult]:
+    """The runs :func:`write_runs` stored, as GaitResults with their traces, by name."""
+    summary = Path(summary)
+    table = pd.read_csv(summary, keep_default_na=False, na_values={c: [""] for c in SUMMARY_COLUMNS
+                                                                   if c != "fell_reason"})
+    out = {}
+    for r in table.to_dict("records"):
+        name = r.pop("name")
+        reason = r["fell_reason"] or None
+        out[name] = GaitResult(
+            v_tar=float(r["v_tar"]), steady=bool(r["steady"]), speed=float(r["speed"]),
+            cot=float(r["cot"]), distance=float(r["distance"]), steps=int(r["steps"]),
+            fell_reason=reason if reason not in (None, "None", "nan") else None,
+            trace=pd.read_parquet(summary.with_name(f"{name}.parquet")),
+            offset=float(r["offset"]) if not math.isnan(float(r["offset"])) else 0.0,
+            attempts=int(r["attempts"]))
+    return out
