@@ -2,7 +2,8 @@
 
 A 2-D, 9-DOF, 16-muscle biped in MuJoCo under a reflex controller with SIMBICON foot placement;
 CMA-ES datasets, a PWLS parameter modulator P(v), generated gaits and the cost-of-transport
-analyses. Modules: model, params, controller, energy, sim, trial, search, pwls, gait, analysis.
+analyses. Modules: muscles, model, params, controller, energy, trace, sim, trial, search, pwls, gait,
+analysis, figure_runs, transitions, render (gl), view, study, provenance, storage, fingerprint.
 """
 import hashlib as _hashlib
 import os as _os
