@@ -142,7 +142,7 @@ $defs:
               name: {type: string}
               shank_length: {type: number, exclusiveMinimum: 0}
               mass: {type: number, exclusiveMinimum: 0}
-              l0: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 8, maxItems: 8}
+              l0: {type: array, items: {type: number, exclusiveMinimum: 0}, description: "one per muscle of reflexlib.muscles (Body checks the count)"}
       start:
         type: string
         description: >
