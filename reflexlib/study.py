@@ -106,8 +106,6 @@ def condition(config: dict, name: str) -> Condition:
     # The preset (reflexlib.trial.PRESETS) gives body, start, delays and cost weights; the
     # condition's own keys override it.
     kw = {}
-    if "body" in c:
-        kw["body"] = c["body"] if isinstance(c["body"], str) else body_from_config(c["body"])
     if "start" in c:
         kw["start"] = c["start"]
     if "delay_factor" in c:
@@ -115,6 +113,8 @@ def condition(config: dict, name: str) -> Condition:
     if "cost" in c:
         kw.update({k: float(c["cost"][k]) for k in ("alpha_c", "alpha_v", "alpha_t")})
     try:
+        if "body" in c:
+            kw["body"] = c["body"] if isinstance(c["body"], str) else body_from_config(c["body"])
         setup = Setup.named(c.get("setup", "normal"), name=name, T=int(c["trial_steps"]),
                             noise_start=int(c["noise_start"]), **kw)
     except ValueError as e:
