@@ -1,30 +1,24 @@
 """The study's conditions as data: a config mapping → Setup, chains, modulator families.
 
 ``config.yaml`` (validated against ``workflow/schemas/config.schema.yaml``) names each condition
-by a body, a delay factor, cost weights, seeds, chain targets, generations, λ, A values, gait
-targets and the ∫CoT speed range; :func:`condition` turns one of them into plain objects the
+by a preset of :data:`reflexlib.trial.PRESETS` (body, start vector, delays, cost weights; its own
+``body``, ``start``, ``delay_factor`` or ``cost`` override them), seeds, chain targets,
+generations, λ, A values, gait targets and the ∫CoT speed range; :func:`condition` turns one of them into plain objects the
 workflow's scripts pass to :mod:`reflexlib.search`, :mod:`reflexlib.pwls` and
 :mod:`reflexlib.gait`. The four of the paper are the defaults (protocol.md §4, Fig 18).
 """
 from __future__ import annotations
 
-import datetime
-import json
-import os
-import platform
-import subprocess
 from dataclasses import dataclass, field
-from importlib import metadata
-from pathlib import Path
 
 from . import params as P
 from .controller import DELAYS
 from .gait import GaitProtocol
 from .model import BODIES, Body
-from .search import ChainSettings
+from .search import ChainSettings, speed_targets
 from .trial import Setup
 
-__all__ = ["Condition", "condition", "body_from_config", "families", "manifest", "format_A",
+__all__ = ["Condition", "condition", "body_from_config", "families", "format_A",
            "FAMILIES"]
 
 #: Gait families of one dataset: the A series (Fig 10), the 56 single substitutions (Figs 11–12),
@@ -84,10 +78,23 @@ class Condition:
         return max(self.A)
 
 
-def _targets(first: float, last: float, step: float) -> tuple:
-    n = int(round(abs(last - first) / step)) + 1
-    s = step if last >= first else -step
-    return tuple(round(first + i * s, 6) for i in range(n))
+#: At most this many targets per chain (the paper's have 8 and 9).
+MAX_TARGETS = 100
+
+
+def _chains(name: str, ch: dict) -> dict:
+    """The up and down chains' targets of condition ``name`` (config ``chains: {up, down, step}``)."""
+    out = {}
+    for d in ("up", "down"):
+        n = round(abs(ch[d][1] - ch[d][0]) / ch["step"]) + 1
+        if n > MAX_TARGETS:
+            raise ValueError(f"conditions.{name}.chains.step {ch['step']:g} gives {n:,} targets for "
+                             f"the {d} chain {ch[d]} (at most {MAX_TARGETS})")
+        try:
+            out[d] = speed_targets(ch[d][0], ch[d][1], ch["step"])
+        except ValueError as e:
+            raise ValueError(f"conditions.{name}.chains.step: {e} of the {d} chain") from None
+    return out
 
 
 def condition(config: dict, name: str) -> Condition:
@@ -96,27 +103,53 @@ def condition(config: dict, name: str) -> Condition:
     if name not in conds:
         raise ValueError(f"unknown condition {name!r}; the config has {sorted(conds)}")
     c = conds[name]
-    body = body_from_config(c["body"])
-    cost = c["cost"]
-    setup = Setup(name=name, body=body if not isinstance(c["body"], str) else c["body"],
-                  delays=tuple(int(c["delay_factor"]) * k for k in DELAYS),
-                  alpha_c=float(cost["alpha_c"]), alpha_v=float(cost["alpha_v"]),
-                  alpha_t=float(cost["alpha_t"]), T=int(c["trial_steps"]),
-                  noise_start=int(c["noise_start"]), start=c["start"])
-    ch = c["chains"]
-    chains = {d: _targets(ch[d][0], ch[d][1], ch["step"]) for d in ("up", "down")}
+    # The preset (reflexlib.trial.PRESETS) gives body, start, delays and cost weights; the
+    # condition's own keys override it.
+    kw = {}
+    if "start" in c:
+        kw["start"] = c["start"]
+    if "delay_factor" in c:
+        kw["delays"] = tuple(int(c["delay_factor"]) * k for k in DELAYS)
+    if "cost" in c:
+        kw.update({k: float(c["cost"][k]) for k in ("alpha_c", "alpha_v", "alpha_t")})
+    try:
+        if "body" in c:
+            kw["body"] = c["body"] if isinstance(c["body"], str) else body_from_config(c["body"])
+        setup = Setup.named(c.get("setup", "normal"), name=name, T=int(c["trial_steps"]),
+                            noise_start=int(c["noise_start"]), **kw)
+    except ValueError as e:
+        raise ValueError(f"conditions.{name}: {e}") from None
     gp = config.get("gait_protocol", {})
     given = {float(a): str(p) for a, p in c["modulators"].items()} if c.get("modulators") else None
     A = tuple(sorted(given)) if given else tuple(float(a) for a in c["A"])
     if 1.0 not in A:
-        raise ValueError(f"condition {name}: the A values must include 1 (the baseline), got {A}")
-    return Condition(
+        raise ValueError(f"conditions.{name}.A must include 1 (the baseline), got {list(A)}")
+    cot_range = tuple(float(v) for v in c["cot_range"])
+    if not cot_range[0] < cot_range[1]:
+        raise ValueError(f"conditions.{name}.cot_range must be [v_min, v_max] with v_min < v_max, "
+                         f"got {list(cot_range)}")
+    chains = {"up": (), "down": ()} if given else _chains(name, c["chains"])
+    degree = int(c["degree"])
+    n_targets = len(chains["up"]) + len(chains["down"])
+    if not given and degree + 1 > n_targets:
+        # a degree-D fit needs D + 1 distinct speeds; a dataset's samples gather around its targets
+        raise ValueError(f"conditions.{name}.degree {degree} is too high for the samples: a "
+                         f"degree-{degree} modulator needs at least {degree + 1} target speeds, "
+                         f"the chains have {n_targets}")
+    cond = Condition(
         name=name, setup=setup, seeds=(1,) if given else tuple(int(s) for s in c["seeds"]),
         chains=chains, generations=int(c["generations"]), popsize=int(c["popsize"]), mu=int(c["mu"]),
         sigma0=float(c["sigma0"]), A=A, M=int(c["M"]), modulators=given,
-        degree=int(c["degree"]), gait_targets=tuple(float(v) for v in c["gait_targets"]),
-        cot_range=tuple(float(v) for v in c["cot_range"]), max_miss=float(c["max_miss"]),
+        degree=degree, gait_targets=tuple(float(v) for v in c["gait_targets"]),
+        cot_range=cot_range, max_miss=float(c["max_miss"]),
         substitution=bool(c["substitution"]), protocol=GaitProtocol(**gp))
+    if not given:
+        for d in ("up", "down"):          # the chain's own checks (popsize, mu, sigma0, ...)
+            try:
+                cond.chain_settings(cond.seeds[0], d)
+            except ValueError as e:
+                raise ValueError(f"conditions.{name}: {e}") from None
+    return cond
 
 
 def families(cond: Condition, modulators: dict) -> dict:
@@ -140,33 +173,3 @@ def families(cond: Condition, modulators: dict) -> dict:
         "all": top,
     }
     return out
-
-
-def _git(*args) -> str | None:
-    try:
-        return subprocess.run(["git", *args], capture_output=True, text=True, check=True,
-                              cwd=Path(__file__).resolve().parent).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
-def manifest(config: dict, durations: dict | None = None) -> dict:
-    """What a set of results depends on: config, commit, date, package versions, durations."""
-    pkgs = {}
-    for name in ("mujoco", "numpy", "numba", "cma", "pandas", "pyarrow", "matplotlib", "snakemake",
-                 "papermill", "reflexlib"):
-        try:
-            pkgs[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            pkgs[name] = None
-    status = _git("status", "--porcelain", "--untracked-files=no")
-    return {
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "commit": _git("rev-parse", "HEAD"),
-        "dirty": bool(status) if status is not None else None,
-        "machine": {"platform": platform.platform(), "python": platform.python_version(),
-                    "cpus": os.cpu_count()},
-        "packages": pkgs,
-        "config": json.loads(json.dumps(config, default=str)),
-        "durations_s": durations or {},
-    }
