@@ -1,5 +1,6 @@
 # The reproduction of Koseki, Hayashibe & Owaki (2024) as a data flow:
-#   chains (condition x seed x direction) -> merged dataset -> modulators per A
+#   [start gait, for a condition the paper did not run] -> chains (condition x seed x direction)
+#   -> merged dataset -> modulators per A
 #   -> gait sweeps (A series, 56 substitutions, circuits), speed transitions
 #   -> notebooks (figures, tables) -> REPORT.md
 #
@@ -19,6 +20,7 @@ validate(config, "workflow/schemas/config.schema.yaml")
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/start.smk"
 include: "workflow/rules/dataset.smk"
 include: "workflow/rules/modulator.smk"
 include: "workflow/rules/transitions.smk"

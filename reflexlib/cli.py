@@ -1,4 +1,4 @@
-"""Command line: ``reflexlib walk | bench | chain | gait | model | view | status``.
+"""Command line: ``reflexlib walk | bench | chain | gait | model | start | view | status``.
 
 Each command prints what it measured. ``python -m reflexlib ...`` works the same.
 """
@@ -7,7 +7,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import re
 import sys
 import time
 
@@ -44,18 +43,8 @@ _count = _number(int, 1, False)
 
 def _parameter_csv(path):
     """The 56 values of a parameter CSV (parameter,value); a modulator CSV is refused."""
-    from . import params as P
-    from .pwls import _check_names, read_parameter_table
-    table = read_parameter_table(path)
-    cols = [str(c) for c in table.columns]
-    if cols and all(re.fullmatch(r"w\d+", c) for c in cols):
-        raise ValueError(f"{path} is a modulator CSV (columns {', '.join(cols)}), not one parameter "
-                         "set: walk a modulator with `reflexlib gait --modulator FILE --speed V`")
-    if len(cols) != 1:
-        raise ValueError(f"{path}: a parameter CSV has two columns (parameter,value), this one has "
-                         f"{len(cols)} value columns: {', '.join(cols)}")
-    _check_names([str(n) for n in table.index], f"{path}")
-    return table.iloc[:, 0].loc[list(P.NAMES)].to_numpy()
+    from .start import read_start
+    return read_start(path)
 
 
 def cmd_walk(args) -> int:
@@ -121,6 +110,31 @@ def cmd_gait(args) -> int:
 def cmd_model(args) -> int:
     from .model import mjcf
     sys.stdout.write(mjcf(args.body))
+    return 0
+
+
+def cmd_start(args) -> int:
+    """A start gait for a body and delays (reflexlib.start): written to --out, or exit status 1
+    with the search's message when none is found within the budget."""
+    from .controller import DELAYS
+    from .model import Body
+    from .start import StartNotFound, StartSettings, find_start, write_start
+    from .trial import Setup
+    if args.body == "short" and args.body_scale != 1:
+        raise ValueError("give --body short or --body-scale, not both")
+    setup = Setup(name=args.name, body=Body.scaled(args.body_scale) if args.body_scale != 1 else args.body,
+                  delays=tuple(args.delay_factor * k for k in DELAYS),
+                  **({"T": args.steps} if args.steps else {}))
+    s = StartSettings(setup=setup, target=args.speed, generations=args.generations,
+                      popsize=args.popsize, seed=args.seed, checks=args.checks, need=args.need)
+    try:
+        r = find_start(s, workers=args.workers)
+    except StartNotFound as e:
+        print(f"reflexlib start: {e}", file=sys.stderr)
+        return 1
+    write_start(args.out, r.x)
+    print(f"start found in {r.seconds:.0f} s ({r.generations} generations, {r.trials} trials, from "
+          f"{r.origin}): walks {r.walked} of {len(r.checks)} noisy trials -> {args.out}")
     return 0
 
 
@@ -219,6 +233,24 @@ def main(argv=None) -> int:
     p = sub.add_parser("model", help="print the MJCF of a body")
     p.add_argument("--body", default="normal", choices=["normal", "short"])
     p.set_defaults(func=cmd_model)
+
+    p = (sub.add_parser("start", help="find a start gait for a body and delays the paper did not run"))
+    p.add_argument("--body", choices=["normal", "short"], default="normal",
+                   help="the published body; with --body-scale, the normal body scaled")
+    p.add_argument("--body-scale", type=_number(float, 0.3, False), default=1.0,
+                   help="every sagittal length and mass of the normal body times this")
+    p.add_argument("--delay-factor", type=_count, default=1, help="every sensory delay times this")
+    p.add_argument("--speed", type=_speed, default=1.25, help="v_tar of the trials' cost (m/s)")
+    p.add_argument("--generations", type=_number(int, 0, False), default=40, help="the budget")
+    p.add_argument("--popsize", type=_number(int, 2, False), default=20)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--checks", type=_count, default=10, help="noise seeds of the check")
+    p.add_argument("--need", type=_count, default=8, help="of them that must walk the full trial")
+    p.add_argument("--workers", type=_count, default=1)
+    p.add_argument("--steps", type=_count, default=None, help="trial length T in control steps")
+    p.add_argument("--name", default="custom", help="the condition's name in the log")
+    p.add_argument("--out", required=True, help="the start CSV to write (parameter,value)")
+    p.set_defaults(func=cmd_start)
 
     p = with_setup(sub.add_parser("view", help="interactive viewer with speed control"))
     p.add_argument("--modulator", default=None, help="modulator CSV (default: reference gait only)")

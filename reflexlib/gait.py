@@ -31,7 +31,7 @@ from .energy import GRAVITY
 from .fingerprint import physics_fingerprint, source_hash
 from .sim import (CONTROL_DT, FALL_REASONS, ID_ROOTX_Q, ID_ROOTX_V, N_TRACE, S_TOUCH,
                   TRACE_COLUMNS, control_step, record_vx, stopped, write_trace)
-from .trial import REFERENCE_VECTORS, Setup, walker_for
+from .trial import Setup, walker_for
 
 #: The stop rule of objective.md (used by speed control): |mean v_x of the previous 700 steps| < 0.05.
 STOP_WINDOW, STOP_SPEED = 700, 0.05
@@ -228,7 +228,7 @@ def _run(modulator, cmd: np.ndarray, schedule_ends: bool, setup: Setup, protocol
          trace_rows: int, reference=None, offset: float = 0.0, follow_from: int = -1,
          at_strike: bool = False):
     W, clip = _coefficients(modulator)
-    ref = P.check_params(REFERENCE_VECTORS[setup.start] if reference is None else reference,
+    ref = P.check_params(setup.reference_gait if reference is None else reference,
                          what="reference gait")
     w = walker_for(setup.body, setup.delays)
     w.reset(ref)
@@ -382,7 +382,7 @@ def _code_key(setup: Setup) -> str:
     cache's key), MuJoCo's version, the reference gait's bits and the physics fingerprint of the
     setup (which also moves with the model and the parameters' modules)."""
     import mujoco
-    ref = np.ascontiguousarray(REFERENCE_VECTORS[setup.start], dtype=np.float64)
+    ref = np.ascontiguousarray(setup.reference_gait, dtype=np.float64)
     return json.dumps([source_hash(), mujoco.__version__, ref.tobytes().hex(),
                        physics_fingerprint(setup)], sort_keys=True)
 

@@ -80,7 +80,7 @@ from .trial import Setup, evaluate
 
 __all__ = ["ChainSettings", "run_chain", "chain_targets", "carry_over", "sampling_covariance",
            "DATASET_COLUMNS", "ChainError", "CheckpointMismatch", "ChainDamaged", "ChainLocked",
-           "read_dataset", "new_strategy", "ask_in_bounds", "injected", "MAX_REDRAWS", "INJECT_START",
+           "read_dataset", "new_strategy", "cma_strategy", "ask_in_bounds", "injected", "MAX_REDRAWS", "INJECT_START",
            "chain_lock", "load_checkpoint", "verify_parts", "start_chain", "finish_target", "chain_status",
            "finish_chain"]
 
@@ -143,11 +143,14 @@ class ChainSettings:
         return cls(targets=chain_targets(direction), seed=seed, chain=direction,
                    setup=setup or Setup(), **kw)
 
-    def identity(self) -> dict:
+    def identity(self, *, start_vector: bool = True) -> dict:
+        """The settings as plain data, the start mean's values included (``start_vector=False``
+        leaves them out: for a start file that is still to be written, the file names it)."""
         d = asdict(self)
         d["targets"] = list(self.targets)
         d["setup"] = self.setup.to_dict()
-        d["start_mean"] = [float(x) for x in self.setup.start_mean]
+        if start_vector:
+            d["start_mean"] = [float(x) for x in self.setup.start_mean]
         return d
 
     @property
@@ -164,11 +167,17 @@ def new_strategy(mean, settings: ChainSettings, seed: int) -> cma.CMAEvolutionSt
     checkpoint and back, and no global RNG is involved.
     """
     stds = np.sqrt(settings.cov_factor * np.abs(settings.setup.start_mean))
-    opts = {"popsize": settings.popsize, "CMA_mu": settings.mu, "CMA_stds": stds, "seed": np.nan,
+    return cma_strategy(mean, stds, settings.sigma0, settings.popsize, settings.mu, seed)
+
+
+def cma_strategy(mean, stds, sigma0: float, popsize: int, mu: int, seed: int) -> cma.CMAEvolutionStrategy:
+    """pycma at ``mean`` with start stds ``stds``, σ0, λ, μ, no bounds, no stopping rule and its
+    own RandomState seeded with ``seed`` (the sampler conventions of :func:`new_strategy`)."""
+    opts = {"popsize": popsize, "CMA_mu": mu, "CMA_stds": stds, "seed": np.nan,
             "randn": np.random.RandomState(seed).randn,
             "verbose": -9, "verb_disp": 0, "verb_log": 0, "maxiter": np.inf, "tolfun": 0,
             "tolfunhist": 0, "tolflatfitness": np.inf, "tolx": 0, "tolstagnation": np.inf}
-    return cma.CMAEvolutionStrategy(np.asarray(mean, float).tolist(), settings.sigma0, opts)
+    return cma.CMAEvolutionStrategy(np.asarray(mean, float).tolist(), sigma0, opts)
 
 
 def ask_in_bounds(es: cma.CMAEvolutionStrategy, bounds=P.BOUNDS, max_draws: int = MAX_REDRAWS):

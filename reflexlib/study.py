@@ -22,10 +22,11 @@ from .controller import DELAYS
 from .gait import GaitProtocol
 from .model import BODIES, Body
 from .search import ChainSettings
+from .start import StartSettings
 from .trial import Setup
 
 __all__ = ["Condition", "condition", "body_from_config", "families", "manifest", "format_A",
-           "FAMILIES"]
+           "FAMILIES", "PAPER_STARTS", "start_of"]
 
 #: Gait families of one dataset: the A series (Fig 10), the 56 single substitutions (Figs 11–12),
 #: the circuits (Fig 14).
@@ -73,6 +74,8 @@ class Condition:
     protocol: GaitProtocol = field(default_factory=GaitProtocol)
     #: given modulators {A: CSV path} instead of a search (e.g. the paper's published ones)
     modulators: dict | None = None
+    #: the start search's settings (config start_search) when rule start finds the start gait
+    start_search: dict | None = None
 
     def chain_settings(self, seed: int, direction: str) -> ChainSettings:
         return ChainSettings(targets=self.chains[direction], generations=self.generations,
@@ -82,6 +85,31 @@ class Condition:
     @property
     def A_max(self) -> float:
         return max(self.A)
+
+    def start_settings(self) -> StartSettings:
+        """The start search of this condition (reflexlib.start): its setup and trials, the cost
+        at the mean of its two first chain targets, the config's start_search."""
+        if self.start_search is None:
+            raise ValueError(f"condition {self.name}: its start is given ({self.setup.start}), not searched")
+        target = round((self.chains["up"][0] + self.chains["down"][0]) / 2, 6)
+        return StartSettings(setup=self.setup, target=target, **self.start_search)
+
+
+#: The paper's start vectors by (body, delay factor) (controller.md); "auto" takes them.
+PAPER_STARTS = {("normal", 1): "normal", ("short", 1): "short_body", ("normal", 2): "double_delay"}
+
+
+def start_of(c: dict, name: str, results: str) -> tuple:
+    """(Setup.start, searched) of condition ``name`` (config mapping ``c``): a named vector or a
+    CSV path as given; "search", and "auto" on a body or delay the paper did not run, the file
+    ``<results>/<name>/start.csv`` that rule start writes."""
+    start = c.get("start", "auto")
+    if start == "auto":
+        key = (c["body"], int(c["delay_factor"])) if isinstance(c["body"], str) else None
+        start = PAPER_STARTS.get(key, "search")
+    if start == "search":
+        return f"{results}/{name}/start.csv", True
+    return start, False
 
 
 def _targets(first: float, last: float, step: float) -> tuple:
@@ -97,12 +125,13 @@ def condition(config: dict, name: str) -> Condition:
         raise ValueError(f"unknown condition {name!r}; the config has {sorted(conds)}")
     c = conds[name]
     body = body_from_config(c["body"])
+    start, searched = start_of(c, name, config.get("results", "results"))
     cost = c["cost"]
     setup = Setup(name=name, body=body if not isinstance(c["body"], str) else c["body"],
                   delays=tuple(int(c["delay_factor"]) * k for k in DELAYS),
                   alpha_c=float(cost["alpha_c"]), alpha_v=float(cost["alpha_v"]),
                   alpha_t=float(cost["alpha_t"]), T=int(c["trial_steps"]),
-                  noise_start=int(c["noise_start"]), start=c["start"])
+                  noise_start=int(c["noise_start"]), start=start)
     ch = c["chains"]
     chains = {d: _targets(ch[d][0], ch[d][1], ch["step"]) for d in ("up", "down")}
     gp = config.get("gait_protocol", {})
@@ -116,7 +145,8 @@ def condition(config: dict, name: str) -> Condition:
         sigma0=float(c["sigma0"]), A=A, M=int(c["M"]), modulators=given,
         degree=int(c["degree"]), gait_targets=tuple(float(v) for v in c["gait_targets"]),
         cot_range=tuple(float(v) for v in c["cot_range"]), max_miss=float(c["max_miss"]),
-        substitution=bool(c["substitution"]), protocol=GaitProtocol(**gp))
+        substitution=bool(c["substitution"]), protocol=GaitProtocol(**gp),
+        start_search=dict(config.get("start_search", {})) if searched and not given else None)
 
 
 def families(cond: Condition, modulators: dict) -> dict:

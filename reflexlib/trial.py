@@ -35,7 +35,10 @@ class Setup:
     α_c = 5000, α_v = 5, α_t = 1, T = 5000 control steps, optimisation noise σ = 0.1 from control
     step ``noise_start`` = 1001 on (0-based, the first noisy step).
     ``start`` names the parameter vector used as start mean and reference gait ("normal",
-    "short_body" or "double_delay", controller.md).
+    "short_body" or "double_delay", controller.md), or is the path of a parameter CSV
+    (``parameter,value`` rows, e.g. a start found by :mod:`reflexlib.start`): that vector is then
+    both the start mean and the reference gait (protocol.md §3). The file is read when the vector
+    is first needed, so a Setup can name a start that a workflow rule has still to write.
     """
 
     name: str = "normal"
@@ -61,8 +64,10 @@ class Setup:
     def __post_init__(self):
         if not isinstance(self.body, Body) and self.body not in BODIES:
             raise ValueError(f"unknown body {self.body!r}; known: {sorted(BODIES)} or a reflexlib.model.Body")
-        if self.start not in START_VECTORS:
-            raise ValueError(f"unknown start vector {self.start!r}; known: {sorted(START_VECTORS)}")
+        if not isinstance(self.start, str) or (self.start not in START_VECTORS
+                                               and not self.start.endswith(".csv")):
+            raise ValueError(f"unknown start vector {self.start!r}; known: {sorted(START_VECTORS)} "
+                             "or the path of a parameter CSV file (parameter,value)")
         d = tuple(int(k) for k in self.delays)
         if len(d) != 3 or min(d) < 0:
             raise ValueError(f"delays must be three non-negative step counts, got {self.delays}")
@@ -100,9 +105,26 @@ class Setup:
         return getattr(cls, name)(**kw)
 
     @property
+    def start_file(self) -> str | None:
+        """The parameter CSV ``start`` names, or None for a named start vector."""
+        return None if self.start in START_VECTORS else self.start
+
+    @property
     def start_mean(self) -> np.ndarray:
-        """The start mean of the searches and the reference gait of the generated gaits."""
-        return START_VECTORS[self.start]
+        """The start mean of the searches (for a named start; a start file is also the
+        reference gait)."""
+        if self.start_file is None:
+            return START_VECTORS[self.start]
+        if "_start_vector" not in self.__dict__:      # read once per Setup, read-only
+            from .start import read_start
+            object.__setattr__(self, "_start_vector", read_start(self.start_file))
+        return self.__dict__["_start_vector"]
+
+    @property
+    def reference_gait(self) -> np.ndarray:
+        """The reference gait of the generated gaits (protocol.md §3): the named start's
+        published reference vector, or the start file's vector."""
+        return REFERENCE_VECTORS[self.start] if self.start_file is None else self.start_mean
 
     def replace(self, **kw) -> "Setup":
         return replace(self, **kw)

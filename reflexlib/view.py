@@ -28,7 +28,7 @@ from . import params as P
 from .energy import GRAVITY
 from .gait import GaitProtocol, _coefficients, _modulate
 from .sim import CONTROL_DT, Walker
-from .trial import REFERENCE_VECTORS, Setup
+from .trial import Setup
 
 __all__ = ["LiveWalker", "main", "KEY_UP", "KEY_DOWN", "KEY_SPACE", "KEY_BACKSPACE", "KEY_R",
            "SPEED_STEP", "SPEED_RANGE"]
@@ -60,7 +60,7 @@ class LiveWalker:
             self._W, self._clip = _coefficients(modulator)
         else:
             self._W, self._clip = None, False
-        self.reference = P.check_params(REFERENCE_VECTORS[self.setup.start], what="reference gait")
+        self.reference = P.check_params(self.setup.reference_gait, what="reference gait")
         self.walker = Walker(self.setup.body, self.setup.delays)
         self.mass = float(self.walker.body.mass)
         self.cot_strides = max(1, int(cot_strides))

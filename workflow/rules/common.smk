@@ -48,6 +48,8 @@ FIG = config["figure_condition"]
 COND = {name: condition(config, name) for name in RUN}
 #: the conditions that search for their datasets (the others come with given modulators)
 SEARCHED = [c for c in RUN if not COND[c].modulators]
+#: the conditions whose start gait rule start finds before their chains (reflexlib.start)
+FOUND_START = [c for c in SEARCHED if COND[c].start_search is not None]
 
 
 def seeds(cond):
@@ -76,7 +78,15 @@ def all_gait_tables(cond):
 
 def chain_identity(cond, seed, direction):
     import json
-    return json.dumps(COND[cond].chain_settings(int(seed), direction).identity(), sort_keys=True)
+    # a start file is named, not read (rule start may still have to write it): it is an input
+    settings = COND[cond].chain_settings(int(seed), direction)
+    return json.dumps(settings.identity(start_vector=settings.setup.start_file is None), sort_keys=True)
+
+
+def start_input(cond):
+    """The start file a condition's chains start from ([] for one of the paper's start vectors)."""
+    f = COND[cond].setup.start_file
+    return [f] if f else []
 
 
 def notebook_cmd(name):

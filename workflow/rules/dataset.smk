@@ -2,6 +2,8 @@
 
 
 rule chain:
+    input:
+        start=lambda w: start_input(w.cond),
     output:
         # the rows stay in the chain's parts/ (stored once, in git for the study); summary.json
         # lists them with their hashes, and both files are written again by a rerun

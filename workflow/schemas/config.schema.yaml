@@ -113,6 +113,22 @@ properties:
         description: re-runs of a generated gait that falls, each with the window shifted by one offset r (0 = the single run at r = 0)
       offset_range: {type: number, minimum: 0, default: 2.0, description: "m; r ~ U(-offset_range, offset_range)"}
       seed: {type: integer, minimum: 0, default: 0, description: seed of the offsets (with v_tar and the attempt)}
+  start_search:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >
+      beyond the paper (reflexlib.start, rule start): the search for the start gait of a
+      condition whose start is "search" (or "auto" on a body or delay the paper did not run),
+      at the mean of its two first chain targets, with the condition's trials
+    properties:
+      generations: {type: integer, minimum: 0, default: 40, description: "the budget: CMA-ES generations of popsize trials"}
+      popsize: {type: integer, minimum: 2, default: 20}
+      mu: {type: integer, minimum: 1, default: 10}
+      sigma0: {type: number, exclusiveMinimum: 0, default: 0.1}
+      seed: {type: integer, minimum: 0, default: 1}
+      checks: {type: integer, minimum: 1, default: 10, description: noise seeds of the check}
+      need: {type: integer, minimum: 1, default: 8, description: of them that must walk the full trial}
   conditions:
     type: object
     minProperties: 1
@@ -140,9 +156,16 @@ $defs:
               l0: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 8, maxItems: 8}
       start:
         type: string
-        enum: [normal, short_body, double_delay]
-        default: normal
-        description: start mean of the searches and reference gait of the generated gaits
+        default: auto
+        description: >
+          start mean of the searches and reference gait of the generated gaits: the paper's
+          "normal", "short_body" or "double_delay"; the path of a parameter CSV (parameter,value);
+          "search": found by rule start (reflexlib.start) into <results>/<condition>/start.csv
+          before the chains; "auto": the paper's start for the paper's bodies and delays (normal
+          body x1 and x2 delays, short body x1), "search" for any other
+        anyOf:
+          - {enum: [auto, search, normal, short_body, double_delay]}
+          - {pattern: "\\.csv$"}
       delay_factor: {type: integer, minimum: 1, maximum: 8, default: 1}
       cost:
         type: object
