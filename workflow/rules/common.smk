@@ -78,7 +78,7 @@ def all_gait_tables(cond):
 
 def chain_identity(cond, seed, direction):
     import json
-    # a start file is named, not read (rule start may still have to write it): it is an input
+    # a start file is named, not read (the start search may still have to write it), and is an input
     settings = COND[cond].chain_settings(int(seed), direction)
     return json.dumps(settings.identity(start_vector=settings.setup.start_file is None), sort_keys=True)
 
