@@ -9,8 +9,11 @@
 # run here predates the fix of its geometry (README); their settings stay below for `run:`.
 # With 20 generations per target the samples stay near the start gait (about 1.1-1.35 m/s), so
 # the generated gaits, ∫CoT and substitutions use targets and a speed range inside that span.
+# body90 (beyond the paper, the README's example): a body scaled by 0.9, whose start gait rule
+# start finds first (results/quick/body90/start.csv and start.log); its chains are a little
+# slower than the normal body's, its gait targets inside its dataset's span.
 results: results/quick
-run: [normal, other_cost]
+run: [normal, other_cost, body90]
 conditions:
   normal:
     seeds: [1, 2]
@@ -32,6 +35,14 @@ conditions:
     generations: 20
     gait_targets: [1.1, 1.15, 1.2, 1.25, 1.3]
     cot_range: [1.1, 1.3]
+  body90:
+    body: {scale: 0.9}
+    seeds: [1]
+    chains: {up: [1.2, 1.5], down: [1.1, 0.8], step: 0.1}
+    generations: 20
+    gait_targets: [1.0, 1.05, 1.1, 1.15, 1.2]
+    cot_range: [1.0, 1.2]
+    substitution: false
 figures:                       # inside the span of the quick datasets
   fig8_speeds: [1.15, 1.25, 1.3]
   fig15_speed: 1.2

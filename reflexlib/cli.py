@@ -241,7 +241,7 @@ def main(argv=None) -> int:
                    help="every sagittal length and mass of the normal body times this")
     p.add_argument("--delay-factor", type=_count, default=1, help="every sensory delay times this")
     p.add_argument("--speed", type=_speed, default=1.25, help="v_tar of the trials' cost (m/s)")
-    p.add_argument("--generations", type=_number(int, 0, False), default=40, help="the budget")
+    p.add_argument("--generations", type=_number(int, 0, False), default=200, help="the budget")
     p.add_argument("--popsize", type=_number(int, 2, False), default=20)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--checks", type=_count, default=10, help="noise seeds of the check")

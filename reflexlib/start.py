@@ -71,7 +71,7 @@ class StartSettings:
 
     setup: Setup = field(default_factory=Setup)
     target: float = 1.25
-    generations: int = 40
+    generations: int = 200
     popsize: int = 20
     mu: int = 10
     sigma0: float = 0.1

@@ -88,7 +88,37 @@ def test_a_new_condition_is_config_alone(snakemake, tmp_path):
     r = snakemake("-n", "--cores", "2", "--configfile", str(extra))
     assert r.returncode == 0, r.stderr
     assert "results/body90/chains/seed1_up/summary.json" in r.stdout
-    assert job_counts(r.stdout)["chain"] == 2 * 3 + 2
+    c = job_counts(r.stdout)
+    assert c["chain"] == 2 * 3 + 2
+    # no published start walks on that body: rule start finds one first, the chains start from it
+    assert c["start"] == 1 and "input: results/body90/start.csv" in r.stdout
+    # a start given as a file is the chains' input and is not searched
+    extra.write_text("conditions:\n  body90: {body: {scale: 0.9}, seeds: [1], substitution: false, "
+                     "start: mine/start.csv}\nrun: [normal, body90]\n")
+    r = snakemake("-n", "--cores", "2", "--configfile", str(extra))
+    assert r.returncode != 0 and "mine/start.csv" in r.stdout + r.stderr      # missing input
+
+
+@pytest.mark.workflow
+def test_a_start_not_found_stops_its_condition(snakemake, tmp_path):
+    """A start search that fails in its budget fails its job with the search's message; no
+    start.csv is written, so none of the condition's chains, nor anything after them, runs (even
+    with --keep-going)."""
+    cfg = tmp_path / "tall.yaml"
+    cfg.write_text(
+        "run: [tall]\nfigure_condition: tall\nstart_search: {generations: 0}\nconditions:\n"
+        "  tall: {body: {scale: 1.1}, seeds: [1], trial_steps: 500, noise_start: 100, degree: 2,\n"
+        "         chains: {up: [1.3, 1.4], down: [1.2, 1.1], step: 0.1}, generations: 1,\n"
+        "         popsize: 4, mu: 2, substitution: false}\n")
+    out = tmp_path / "out"
+    r = snakemake("--cores", "1", "--keep-going", "--configfile", str(cfg), "--config", f"results={out}")
+    assert r.returncode != 0
+    assert "rule start, condition tall: no start gait found" in r.stdout + r.stderr
+    log = (out / "tall" / "start.log").read_text()
+    assert "best distance reached was" in log and "within its budget of 0 generations" in log
+    assert not (out / "tall" / "start.csv").exists()
+    assert not (out / "tall" / "chains").exists() and not (out / "tall" / "datasets").exists()
+    assert not (out / "REPORT.md").exists()
 
 
 @pytest.mark.parametrize("text, names", [

@@ -122,7 +122,7 @@ properties:
       condition whose start is "search" (or "auto" on a body or delay the paper did not run),
       at the mean of its two first chain targets, with the condition's trials
     properties:
-      generations: {type: integer, minimum: 0, default: 40, description: "the budget: CMA-ES generations of popsize trials"}
+      generations: {type: integer, minimum: 0, default: 200, description: "the budget: CMA-ES generations of popsize trials (a body scaled by 1.1 needed 166)"}
       popsize: {type: integer, minimum: 2, default: 20}
       mu: {type: integer, minimum: 1, default: 10}
       sigma0: {type: number, exclusiveMinimum: 0, default: 0.1}
