@@ -95,21 +95,20 @@ class Condition:
         return StartSettings(setup=self.setup, target=target, **self.start_search)
 
 
-#: The paper's start vectors by (body, delay factor) (controller.md); "auto" takes them.
-PAPER_STARTS = {("normal", 1): "normal", ("short", 1): "short_body", ("normal", 2): "double_delay"}
+#: The paper's start vectors by (body, delays) (controller.md); "auto" takes them.
+PAPER_STARTS = {("normal", DELAYS): "normal", ("short", DELAYS): "short_body",
+                ("normal", tuple(2 * k for k in DELAYS)): "double_delay"}
 
 
-def start_of(c: dict, name: str, results: str) -> tuple:
-    """(Setup.start, searched) of condition ``name`` (config mapping ``c``): a named vector or a
-    CSV path as given; "search", and "auto" on a body or delay the paper did not run, the file
-    ``<results>/<name>/start.csv`` that rule start writes."""
-    start = c.get("start", "auto")
-    if start == "auto":
-        key = (c["body"], int(c["delay_factor"])) if isinstance(c["body"], str) else None
-        start = PAPER_STARTS.get(key, "search")
-    if start == "search":
+def start_of(start: str, body, delays: tuple, name: str, results: str) -> tuple:
+    """(Setup.start, searched) of condition ``name`` with config ``start``, its body (a name or a
+    Body) and delays: a named vector or a CSV path as given; for "search", and for "auto" on a
+    body or delays the paper did not run, the file ``<results>/<name>/start.csv`` rule start
+    writes; "auto" on the paper's body and delays, the paper's start."""
+    paper = PAPER_STARTS.get((body, tuple(delays))) if isinstance(body, str) else None
+    if start == "search" or (start == "auto" and paper is None):
         return f"{results}/{name}/start.csv", True
-    return start, False
+    return (paper if start == "auto" else start), False
 
 
 def _targets(first: float, last: float, step: float) -> tuple:
@@ -124,11 +123,11 @@ def condition(config: dict, name: str) -> Condition:
     if name not in conds:
         raise ValueError(f"unknown condition {name!r}; the config has {sorted(conds)}")
     c = conds[name]
-    body = body_from_config(c["body"])
-    start, searched = start_of(c, name, config.get("results", "results"))
+    body = c["body"] if isinstance(c["body"], str) else body_from_config(c["body"])
+    delays = tuple(int(c["delay_factor"]) * k for k in DELAYS)
+    start, searched = start_of(c.get("start", "auto"), body, delays, name, config.get("results", "results"))
     cost = c["cost"]
-    setup = Setup(name=name, body=body if not isinstance(c["body"], str) else c["body"],
-                  delays=tuple(int(c["delay_factor"]) * k for k in DELAYS),
+    setup = Setup(name=name, body=body, delays=delays,
                   alpha_c=float(cost["alpha_c"]), alpha_v=float(cost["alpha_v"]),
                   alpha_t=float(cost["alpha_t"]), T=int(c["trial_steps"]),
                   noise_start=int(c["noise_start"]), start=start)
