@@ -32,7 +32,7 @@ from .storage import write_atomic
 from .sim import (CONTROL_DT, FALL_NONE, FALL_REASONS, FALL_STOPPED, N_MUSCLES, STOP_SPEED,
                   STOP_WINDOW, control_step, record_vx, stopped, write_trace)
 from .trace import N_TRACE, TRACE_COLUMNS
-from .trial import REFERENCE_VECTORS, Setup, walker_for
+from .trial import Setup, walker_for
 
 #: A touch-down counts as a heel strike after at least this many control steps of swing (0.05 s,
 #: analysis.MIN_PHASE): shorter gaps are the toe scuffs right after toe-off (stance_phases).
@@ -233,7 +233,7 @@ def _run(modulator, cmd: np.ndarray, schedule_ends: bool, setup: Setup, protocol
          trace_rows: int, reference=None, offset: float = 0.0, follow_from: int = -1,
          at_strike: bool = False):
     W, clip = modulator_coefficients(modulator)
-    ref = P.check_params(REFERENCE_VECTORS[setup.start] if reference is None else reference,
+    ref = P.check_params(setup.reference_gait if reference is None else reference,
                          what="reference gait")
     w = walker_for(setup.body, setup.delays)
     w.reset(ref)
@@ -383,7 +383,7 @@ def _code_key(setup: Setup) -> str:
     cache's key), MuJoCo's version, the reference gait's bits and the physics fingerprint of the
     setup (which also moves with the model and the parameters' modules)."""
     import mujoco
-    ref = np.ascontiguousarray(REFERENCE_VECTORS[setup.start], dtype=np.float64)
+    ref = np.ascontiguousarray(setup.reference_gait, dtype=np.float64)
     return json.dumps([source_hash(), mujoco.__version__, ref.tobytes().hex(),
                        physics_fingerprint(setup)], sort_keys=True)
 

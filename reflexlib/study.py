@@ -16,10 +16,11 @@ from .controller import DELAYS
 from .gait import GaitProtocol
 from .model import BODIES, Body
 from .search import ChainSettings, speed_targets
+from .start import StartSettings
 from .trial import Setup
 
 __all__ = ["Condition", "condition", "body_from_config", "families", "format_A",
-           "FAMILIES"]
+           "FAMILIES", "PAPER_STARTS", "start_of"]
 
 #: Gait families of one dataset: the A series (Fig 10), the 56 single substitutions (Figs 11–12),
 #: the circuits (Fig 14).
@@ -67,6 +68,8 @@ class Condition:
     protocol: GaitProtocol = field(default_factory=GaitProtocol)
     #: given modulators {A: CSV path} instead of a search (e.g. the paper's published ones)
     modulators: dict | None = None
+    #: the start search's settings (config start_search) when rule start finds the start gait
+    start_search: dict | None = None
 
     def chain_settings(self, seed: int, direction: str) -> ChainSettings:
         return ChainSettings(targets=self.chains[direction], generations=self.generations,
@@ -76,6 +79,30 @@ class Condition:
     @property
     def A_max(self) -> float:
         return max(self.A)
+
+    def start_settings(self) -> StartSettings:
+        """The start search of this condition (reflexlib.start): its setup and trials, the cost
+        at the mean of its two first chain targets, the config's start_search."""
+        if self.start_search is None:
+            raise ValueError(f"condition {self.name}: its start is given ({self.setup.start}), not searched")
+        target = round((self.chains["up"][0] + self.chains["down"][0]) / 2, 6)
+        return StartSettings(setup=self.setup, target=target, **self.start_search)
+
+
+#: The paper's start vectors by (body, delays) (controller.md); "auto" takes them.
+PAPER_STARTS = {("normal", DELAYS): "normal", ("short", DELAYS): "short_body",
+                ("normal", tuple(2 * k for k in DELAYS)): "double_delay"}
+
+
+def start_of(start: str, body, delays: tuple, name: str, results: str) -> tuple:
+    """(Setup.start, searched) of condition ``name`` with config ``start``, its body (a name or a
+    Body) and delays: a named vector or a CSV path as given; for "search", and for "auto" on a
+    body or delays the paper did not run, the file ``<results>/<name>/start.csv`` rule start
+    writes; "auto" on the paper's body and delays, the paper's start."""
+    paper = PAPER_STARTS.get((body, tuple(delays))) if isinstance(body, str) else None
+    if start == "search" or (start == "auto" and paper is None):
+        return f"{results}/{name}/start.csv", True
+    return (paper if start == "auto" else start), False
 
 
 #: At most this many targets per chain (the paper's have 8 and 9).
@@ -104,10 +131,9 @@ def condition(config: dict, name: str) -> Condition:
         raise ValueError(f"unknown condition {name!r}; the config has {sorted(conds)}")
     c = conds[name]
     # The preset (reflexlib.trial.PRESETS) gives body, start, delays and cost weights; the
-    # condition's own keys override it.
+    # condition's own keys override it. Its start is then resolved (start_of): "auto" takes the
+    # paper's start for the paper's bodies and delays and a searched one (rule start) for others.
     kw = {}
-    if "start" in c:
-        kw["start"] = c["start"]
     if "delay_factor" in c:
         kw["delays"] = tuple(int(c["delay_factor"]) * k for k in DELAYS)
     if "cost" in c:
@@ -115,8 +141,11 @@ def condition(config: dict, name: str) -> Condition:
     try:
         if "body" in c:
             kw["body"] = c["body"] if isinstance(c["body"], str) else body_from_config(c["body"])
-        setup = Setup.named(c.get("setup", "normal"), name=name, T=int(c["trial_steps"]),
-                            noise_start=int(c["noise_start"]), **kw)
+        preset = Setup.named(c.get("setup", "normal"), name=name, T=int(c["trial_steps"]),
+                             noise_start=int(c["noise_start"]), **kw)
+        start, searched = start_of(c.get("start", "auto"), preset.body, preset.delays, name,
+                                   config.get("results", "results"))
+        setup = preset.replace(start=start)
     except ValueError as e:
         raise ValueError(f"conditions.{name}: {e}") from None
     gp = config.get("gait_protocol", {})
@@ -142,7 +171,8 @@ def condition(config: dict, name: str) -> Condition:
         sigma0=float(c["sigma0"]), A=A, M=int(c["M"]), modulators=given,
         degree=degree, gait_targets=tuple(float(v) for v in c["gait_targets"]),
         cot_range=cot_range, max_miss=float(c["max_miss"]),
-        substitution=bool(c["substitution"]), protocol=GaitProtocol(**gp))
+        substitution=bool(c["substitution"]), protocol=GaitProtocol(**gp),
+        start_search=dict(config.get("start_search", {})) if searched and not given else None)
     if not given:
         for d in ("up", "down"):          # the chain's own checks (popsize, mu, sigma0, ...)
             try:

@@ -186,6 +186,7 @@ conditions:
     generations: 10
     popsize: 8
     mu: 4
+    degree: 2                  # a modulator of these 4 targets (the config check refuses 6)
 """
 CHAIN = "results/resume/normal/chains/seed1_up"
 LOG = "results/resume/logs/chain_normal_seed1_up.log"

@@ -31,6 +31,8 @@ for _name in RUN:
         raise ValueError(f"config: {_e}") from None
 #: the conditions that search for their datasets (the others come with given modulators)
 SEARCHED = [c for c in RUN if not COND[c].modulators]
+#: the conditions whose start gait rule start finds before their chains (reflexlib.start)
+FOUND_START = [c for c in SEARCHED if COND[c].start_search is not None]
 
 
 def seeds(cond):
@@ -59,7 +61,15 @@ def get_gait_tables(cond):
 
 def chain_identity(cond, seed, direction):
     import json
-    return json.dumps(COND[cond].chain_settings(int(seed), direction).identity(), sort_keys=True)
+    # a start file is named, not read (the start search may still have to write it), and is an input
+    settings = COND[cond].chain_settings(int(seed), direction)
+    return json.dumps(settings.identity(start_vector=settings.setup.start_file is None), sort_keys=True)
+
+
+def start_input(cond):
+    """The start file a condition's chains start from ([] for one of the paper's start vectors)."""
+    f = COND[cond].setup.start_file
+    return [f] if f else []
 
 
 def get_modulator(cond, seed, A):
