@@ -193,11 +193,19 @@ LOG = "results/resume/logs/chain_normal_seed1_up.log"
 PROGRESS = re.compile(r"target (\d+\.\d+) gen +(\d+)/ *\d+ .*\((\d+)/(\d+)\)")
 
 
+#: the line each run of the chain script starts with (workflow/scripts/chain.py)
+RUN_HEADER = re.compile(r"^\d+ trials: ChainSettings\(", re.M)
+
+
 def progress(repo: Path) -> list[tuple[float, int, int]]:
-    """(target, generation, trials done) of each generation line in the chain's log (Snakemake
-    empties the log when a job starts, so these are the current attempt's)."""
+    """(target, generation, trials done) of each generation line of the current attempt in the
+    chain job's log. Snakemake empties the log when a job starts; the chain script then copies
+    the chain's history (``chain.log``: every earlier run, each under its own header line) into
+    it before its own header, so the current attempt's lines are those after the last header."""
     p = repo / LOG
     text = p.read_text() if p.exists() else ""
+    starts = [m.start() for m in RUN_HEADER.finditer(text)]
+    text = text[starts[-1]:] if starts else text
     return [(float(m[1]), int(m[2]), int(m[3])) for m in PROGRESS.finditer(text)]
 
 
