@@ -26,6 +26,7 @@ from numba import njit
 
 from . import params as P
 from .parallel import process_pool
+from .pwls import SpanWarning, outside_span
 from .energy import cot as cost_of_transport
 from .fingerprint import physics_fingerprint, source_hash
 from .storage import write_atomic
@@ -262,10 +263,16 @@ def generated_gait(modulator, v_tar: float, *, setup: Setup | None = None,
     ``protocol.retries``) and report the first steady run. The same call gives the same bits.
     ``setup`` gives the body and delays (noise is never on here); ``reference`` overrides the
     setup's reference gait. With ``trace=True`` the result holds the per-step trace.
+
+    A ``v_tar`` outside the speed span of the modulator's data (its ``speed_range``, when known)
+    warns (:class:`reflexlib.pwls.SpanWarning`): P(v) extrapolates there. The gait is run the same.
     """
     setup = Setup() if setup is None else setup
     protocol = GaitProtocol() if protocol is None else protocol
     v = _check_speed(v_tar)
+    note = outside_span(getattr(modulator, "speed_range", None), v)
+    if note:
+        warnings.warn(f"generated_gait: {note}", SpanWarning, stacklevel=2)
     rows = protocol.max_steps + 2 if trace else 0
     first = None
     for attempt in range(protocol.retries + 1):

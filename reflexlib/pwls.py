@@ -5,19 +5,78 @@ neighbours in that order and weighted ``beta_i = A ** ((CoTbar_i - CoT_i) / CoTb
 56 parameters gets a degree-6 polynomial ``P(v) = sum_k w_k v**k`` minimising
 ``||beta * (y - V w)||**2`` (beta multiplies the residual). A :class:`Modulator` holds the 56 x (D+1)
 raw-speed monomial coefficients, in the format of the published ``modulator_*.csv`` files.
+
+A modulator also knows what it was fitted on when known: A, M, the number of samples and the
+*speed span* of the data (the slowest and fastest measured speed). Outside that span P(v)
+extrapolates (protocol.md §2 fits only the measured speeds), so :func:`outside_span` gives the
+message that :func:`reflexlib.gait.generated_gait` warns with (:class:`SpanWarning`). The CSV stays
+in the published format, byte for byte; the fit's record is a small JSON file beside it
+(:func:`fit_record_path`: ``seed1_A1.csv`` -> ``seed1_A1.fit.json``), written by
+:meth:`Modulator.to_csv` and read by :meth:`Modulator.read_csv`. A CSV without it (the published
+files, modulators written before the record existed) reads with the metadata unknown (None).
 """
 from __future__ import annotations
 
+import json
 import math
 import re
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from reflexlib.params import BOUNDS, INDEX, N, NAMES, check_number
 
-__all__ = ["local_mean_cot", "pwls_weights", "fit_modulator", "Modulator", "read_parameter_table"]
+__all__ = ["local_mean_cot", "pwls_weights", "fit_modulator", "Modulator", "read_parameter_table",
+           "SpanWarning", "outside_span", "fit_record_path"]
+
+#: The fit's metadata kept in the record beside a modulator CSV (:func:`fit_record_path`).
+FIT_KEYS = ("A", "M", "n_samples", "speed_range")
+
+
+class SpanWarning(UserWarning):
+    """A target speed outside the speed span of the data a modulator was fitted on."""
+
+
+def outside_span(speed_range, v: float) -> str | None:
+    """The warning for target ``v`` (m/s) outside ``speed_range`` (lo, hi) of a modulator's data;
+    None when v lies within it or the span is unknown (None)."""
+    if speed_range is None:
+        return None
+    lo, hi = speed_range
+    if lo <= v <= hi:
+        return None
+    return (f"target {v:g} m/s is outside the speed span {lo:.3f}-{hi:.3f} m/s of the data this "
+            "modulator was fitted on: P(v) extrapolates there, and the gait may fall or give NaN")
+
+
+def fit_record_path(csv_path) -> Path:
+    """The fit's record beside a modulator CSV: ``NAME.csv`` -> ``NAME.fit.json``."""
+    return Path(csv_path).with_suffix(".fit.json")
+
+
+def _read_fit_record(csv_path, degree: int) -> dict:
+    """The metadata (:data:`FIT_KEYS`) of the record beside ``csv_path``, a modulator of
+    ``degree``; {} when there is none. A record of another degree is refused (it is stale)."""
+    f = fit_record_path(csv_path)
+    if not f.is_file():
+        return {}
+    try:
+        rec = json.loads(f.read_text())
+        if not isinstance(rec, dict):
+            raise ValueError(f"a JSON object is needed, got {type(rec).__name__}")
+        span = rec.get("speed_range")
+        if span is not None:
+            lo, hi = (float(x) for x in span)
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi):
+                raise ValueError(f"speed_range must be two finite speeds lo <= hi, got {span}")
+            rec["speed_range"] = (lo, hi)
+        if rec.get("degree", degree) != degree:
+            raise ValueError(f"it is of a degree-{rec['degree']} modulator, the CSV of degree {degree}")
+    except (OSError, ValueError, TypeError) as e:
+        raise ValueError(f"{f}: not a readable modulator fit record ({e})") from None
+    return {k: rec.get(k) for k in FIT_KEYS}
 
 
 def _check_M(M) -> int:
@@ -128,7 +187,8 @@ class Modulator:
         w.setflags(write=False)
         self._w, self.clip = w, bool(clip)
         self.degree = w.shape[1] - 1
-        self.A, self.M, self.n_samples, self.speed_range = A, M, n_samples, speed_range
+        self.A, self.M, self.n_samples = A, M, n_samples
+        self.speed_range = None if speed_range is None else tuple(float(x) for x in speed_range)
 
     def __call__(self, v) -> np.ndarray:
         """P(v): shape (56,) for a scalar v, (len(v), 56) for a 1-D array; sum in increasing k."""
@@ -176,24 +236,36 @@ class Modulator:
 
     @classmethod
     def read_csv(cls, path, *, degree: int | None = None, **kwargs) -> "Modulator":
-        """Read a published-format CSV (parameter,w0..wD); metadata stays None.
+        """Read a published-format CSV (parameter,w0..wD) and the fit's record beside it
+        (:func:`fit_record_path`); without a record the metadata stays None. Metadata given as
+        keywords (``speed_range=...``) override the record's.
 
         Numbers are parsed by Python's ``float`` (correctly rounded), so writing and reading back
         is bit-identical. A bad file raises ``ValueError`` naming the file and, for a bad cell,
         its line, parameter and column (:func:`read_parameter_table`); ``degree`` as in
         :meth:`from_coefficients`.
         """
-        table = read_parameter_table(path)
-        return cls.from_coefficients(table, degree=degree, source=str(path), **kwargs)
+        mod = cls.from_coefficients(read_parameter_table(path), degree=degree, source=str(path),
+                                    **kwargs)
+        for k, v in _read_fit_record(path, mod.degree).items():
+            if k not in kwargs:
+                setattr(mod, k, v)
+        return mod
 
     def to_csv(self, path) -> None:
-        """Write the published format: columns parameter,w0..wD at full precision ('%.17g')."""
+        """Write the published format: columns parameter,w0..wD at full precision ('%.17g'), and
+        the fit's record beside it (:func:`fit_record_path`; JSON, null where unknown), so the
+        pair never disagrees."""
         self.coefficients.reset_index().to_csv(path, index=False, float_format="%.17g")
+        rec = {k: getattr(self, k) for k in FIT_KEYS}
+        rec["speed_range"] = None if self.speed_range is None else [float(x) for x in self.speed_range]
+        fit_record_path(path).write_text(json.dumps({"degree": self.degree, **rec}, indent=1) + "\n")
 
     def replace(self, names, other: "Modulator") -> "Modulator":
         """New modulator with the functions of ``names`` taken from ``other`` (degrees zero-padded).
 
-        The result keeps ``clip``; its fit metadata (A, M, ...) is None, as it is a hybrid.
+        The result keeps ``clip``; its fit metadata (A, M, ...) is None, as it is a hybrid, except
+        the speed span when both share it (two fits of the same data).
         """
         names = [names] if isinstance(names, str) else list(names)
         unknown = [n for n in names if n not in INDEX]
@@ -205,7 +277,8 @@ class Modulator:
         rows = [INDEX[n] for n in names]
         w[rows] = 0.0
         w[rows, : other.degree + 1] = other._w[rows]
-        return Modulator(w, clip=self.clip)
+        span = self.speed_range if self.speed_range == other.speed_range else None
+        return Modulator(w, clip=self.clip, speed_range=span)
 
     def __repr__(self) -> str:
         meta = ", ".join(f"{k}={getattr(self, k)!r}" for k in ("A", "M", "n_samples", "speed_range")

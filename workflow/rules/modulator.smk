@@ -5,7 +5,9 @@ rule modulator:
     input:
         lambda w: get_modulator_source(w.cond, w.seed, w.A),
     output:
-        f"{R}/{{cond}}/modulators/seed{{seed}}_A{{A}}.csv",
+        csv=f"{R}/{{cond}}/modulators/seed{{seed}}_A{{A}}.csv",
+        # the fit's record (A, M, samples, speed span of the data): reflexlib.pwls.fit_record_path
+        fit=f"{R}/{{cond}}/modulators/seed{{seed}}_A{{A}}.fit.json",
     log:
         f"{R}/logs/modulator_{{cond}}_seed{{seed}}_A{{A}}.log",
     wildcard_constraints:

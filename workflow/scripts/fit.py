@@ -1,5 +1,9 @@
 """Rule modulator: the PWLS modulator of one dataset for one A (protocol.md §2), or a given
-modulator (a condition with ``modulators:``, e.g. the paper's published ones), checked and copied."""
+modulator (a condition with ``modulators:``, e.g. the paper's published ones), checked and copied.
+
+Beside the CSV goes the fit's record (``reflexlib.pwls.fit_record_path``): A, M, samples and the
+speed span of the data, so gaits outside it warn. A given modulator keeps the record it came with
+(none for the published files: span unknown)."""
 import warnings
 
 import pandas as pd
@@ -13,8 +17,10 @@ def main(sm):
     A = float(sm.wildcards.A)
     with open(sm.log[0], "w") as log:
         if cond.modulators:
-            Modulator.read_csv(sm.input[0], degree=cond.degree).to_csv(sm.output[0])
-            print(f"given modulator for A={A:g}: {sm.input[0]}", file=log)
+            mod = Modulator.read_csv(sm.input[0], degree=cond.degree)
+            mod.to_csv(sm.output.csv)
+            span = "unknown" if mod.speed_range is None else "{:.3f}-{:.3f} m/s".format(*mod.speed_range)
+            print(f"given modulator for A={A:g}: {sm.input[0]} (speed span of its data: {span})", file=log)
             return
         ds = pd.read_parquet(sm.input[0])
         with warnings.catch_warnings(record=True) as caught:
@@ -23,7 +29,7 @@ def main(sm):
         for w in caught:
             print(f"warning: {w.message}", file=log)
         print(f"{len(ds)} samples, speeds {ds.speed.min():.3f}-{ds.speed.max():.3f} m/s, A={A:g}", file=log)
-    mod.to_csv(sm.output[0])
+    mod.to_csv(sm.output.csv)             # and its record, sm.output.fit
 
 
 if __name__ == "__main__":
