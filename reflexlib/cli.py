@@ -47,6 +47,22 @@ def _parameter_csv(path):
     return read_start(path)
 
 
+def _fell(reason, steps: int, unfinished: str = "") -> str:
+    """How a run ended, as walk and gait print it: ``fell=REASON`` (a name of
+    :data:`reflexlib.sim.FALL_REASONS`, None when it did not fall) with what the reason means and
+    when (objective.md, "One evaluation trial"). ``unfinished`` says why a run that did not fall
+    failed all the same (a gait that ran out of control steps)."""
+    from .sim import CONTROL_DT, STOP_SPEED, STOP_WINDOW
+    if reason is None:
+        return "fell=None" + (f" ({unfinished})" if unfinished else "")
+    what = {"contact": "the torso, the hip or a knee touched something",
+            "pelvis_low": "the pelvis sank to the fall height",
+            "unstable": "the simulation went unstable",
+            "stopped": f"it stopped: |mean v_x| below {STOP_SPEED:g} m/s over "
+                       f"{STOP_WINDOW * CONTROL_DT:g} s"}[reason]
+    return f"fell={reason} ({what}, at t = {steps * CONTROL_DT:.2f} s)"
+
+
 def cmd_walk(args) -> int:
     import numpy as np
     from . import params as P
@@ -64,7 +80,7 @@ def cmd_walk(args) -> int:
     r = evaluate(np.asarray(x, float), args.speed, setup=setup, noise_seed=args.noise_seed)
     dt = time.perf_counter() - t
     print(f"walked={r.walked} steps={r.steps} ({r.steps * 0.005:.2f} s) distance={r.distance:.4f} m "
-          f"speed={r.speed:.4f} m/s CoT={r.cot:.4f} f={r.cost:.2f} fell={r.fell_reason} "
+          f"speed={r.speed:.4f} m/s CoT={r.cot:.4f} f={r.cost:.2f} {_fell(r.fell_reason, r.steps)} "
           f"[{dt:.2f} s wall]")
     return 0
 
@@ -95,21 +111,52 @@ def cmd_chain(args) -> int:
 
 
 def cmd_gait(args) -> int:
-    from .gait import generated_gait
-    from .pwls import Modulator
+    """Generated gaits (protocol.md §3) of a modulator CSV: one line per target, how it ended, and
+    a one-line warning for a target outside the speed span of the modulator's data."""
+    import warnings
+    from .gait import GaitProtocol, generated_gait
+    from .pwls import Modulator, SpanWarning, outside_span
     mod = Modulator.read_csv(args.modulator, degree=args.degree)
-    print(f"{args.modulator}: a degree-{mod.degree} modulator", file=sys.stderr)
+    span = ("speed span of its data unknown" if mod.speed_range is None else
+            "fitted on data of {:.3f}-{:.3f} m/s".format(*mod.speed_range))
+    print(f"{args.modulator}: a degree-{mod.degree} modulator, {span}", file=sys.stderr)
+    protocol = GaitProtocol()
     for v in args.speed:
+        note = outside_span(mod.speed_range, v)
+        if note:
+            print(f"reflexlib gait: warning: {note}", file=sys.stderr, flush=True)
         t = time.perf_counter()
-        g = generated_gait(mod, v, setup=_setup(args))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SpanWarning)        # said above, in one line
+            g = generated_gait(mod, v, setup=_setup(args), protocol=protocol)
+        short = f"not past {protocol.measure_to:g} m within {protocol.max_steps} control steps"
         print(f"v_tar={v:.3f} steady={g.steady} speed={g.speed:.5f} CoT={g.cot:.5f} "
-              f"distance={g.distance:.2f} steps={g.steps} [{time.perf_counter() - t:.2f} s]")
+              f"distance={g.distance:.2f} steps={g.steps} attempts={g.attempts} "
+              f"{_fell(g.fell_reason, g.steps, '' if g.steady else short)} "
+              f"[{time.perf_counter() - t:.2f} s]")
     return 0
+
+
+def _body(text: str):
+    """``--body``: a name of :data:`reflexlib.model.BODIES` or a scale of the normal body
+    (:meth:`reflexlib.model.Body.scaled`, e.g. 0.9, as a condition's ``body: {scale: 0.9}``)."""
+    from .model import BODIES, Body
+    if text in BODIES:
+        return text
+    try:
+        scale = float(text)
+    except ValueError:
+        raise ValueError(f"--body must be one of {', '.join(sorted(BODIES))} or a scale of the "
+                         f"normal body (e.g. 0.9), got {text!r}") from None
+    try:
+        return Body.scaled(scale)
+    except ValueError as e:
+        raise ValueError(f"--body {text}: {e}") from None
 
 
 def cmd_model(args) -> int:
     from .model import mjcf
-    sys.stdout.write(mjcf(args.body))
+    sys.stdout.write(mjcf(_body(args.body)))
     return 0
 
 
@@ -238,7 +285,8 @@ def main(argv=None) -> int:
     p.set_defaults(func=cmd_gait)
 
     p = sub.add_parser("model", help="print the MJCF of a body")
-    p.add_argument("--body", default="normal", choices=sorted(BODIES))
+    p.add_argument("--body", default="normal",
+                   help=f"{' | '.join(sorted(BODIES))} | a scale of the normal body (e.g. 0.9)")
     p.set_defaults(func=cmd_model)
 
     p = (sub.add_parser("start", help="find a start gait for a body and delays the paper did not run"))
