@@ -73,7 +73,8 @@ def _read_fit_record(csv_path, degree: int) -> dict:
                 raise ValueError(f"speed_range must be two finite speeds lo <= hi, got {span}")
             rec["speed_range"] = (lo, hi)
         if rec.get("degree", degree) != degree:
-            raise ValueError(f"it is of a degree-{rec['degree']} modulator, the CSV of degree {degree}")
+            raise ValueError(f"it records a degree-{rec['degree']} modulator, the CSV is of degree "
+                             f"{degree}: a stale record?")
     except (OSError, ValueError, TypeError) as e:
         raise ValueError(f"{f}: not a readable modulator fit record ({e})") from None
     return {k: rec.get(k) for k in FIT_KEYS}

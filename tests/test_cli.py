@@ -1,11 +1,13 @@
 """The command line: bad input is one line and exit status 2 before any work; Ctrl-C is one line."""
 import os
+import re
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -123,3 +125,50 @@ class _Stop:
 
     def flush(self):
         pass
+
+
+def test_gait_says_why_it_failed_and_warns_outside_the_span(tmp_path, capsys):
+    """A modulator that sets every parameter to 0 falls soon after the switch at every attempt:
+    the line says how (as walk does); its data span 1.1-1.3 m/s makes 1.0 m/s warn in one line."""
+    from reflexlib.pwls import Modulator
+    f = tmp_path / "zero.csv"
+    Modulator(np.zeros((56, 1)), speed_range=(1.1, 1.3)).to_csv(f)
+    rc, out, err = run(["gait", "--modulator", str(f), "--speed", "1.0"], capsys)
+    assert rc == 0
+    header, warning = err.splitlines()
+    assert "fitted on data of 1.100-1.300 m/s" in header
+    assert warning.startswith("reflexlib gait: warning: target 1 m/s is outside the speed span "
+                              "1.100-1.300 m/s")
+    line, = out.splitlines()
+    assert "steady=False" in line and "attempts=21" in line
+    assert re.search(r"fell=(contact|pelvis_low|unstable) \(.+, at t = \d+\.\d\d s\)", line), line
+
+
+def test_walk_and_gait_say_a_fall_the_same_way(capsys):
+    rc, out, _ = run(["walk", "--params", "start", "--steps", "20"], capsys)
+    assert rc == 0 and " fell=None [" in out
+    from reflexlib.cli import _fell
+    assert _fell("stopped", 800) == ("fell=stopped (it stopped: |mean v_x| below 0.05 m/s over 3.5 s, "
+                                     "at t = 4.00 s)")
+
+
+@pytest.mark.parametrize("body, name", [("normal", "reflex_biped"), ("short", "short"),
+                                        ("0.9", "scaled0.9")])
+def test_model_takes_a_name_or_a_scale(body, name, capsys):
+    rc, out, err = run(["model", "--body", body], capsys)
+    assert rc == 0 and err == "" and out.startswith("<mujoco model=") and name in out.splitlines()[0]
+
+
+def test_model_scale_scales_the_body(capsys):
+    normal, scaled = (run(["model", "--body", b], capsys)[1] for b in ("normal", "0.9"))
+    from reflexlib.model import Body, mjcf
+    assert scaled == mjcf(Body.scaled(0.9)) and scaled != normal
+
+
+@pytest.mark.parametrize("body, says", [("tall", "must be one of normal, short or a scale"),
+                                        ("5", "Body.scale must be in [0.3, 2.0]"),
+                                        ("nan", "Body.scale must be in [0.3, 2.0]")])
+def test_model_bad_body_is_one_line(body, says, capsys):
+    rc, out, err = run(["model", "--body", body], capsys)
+    assert rc == 2 and out == "" and len(err.splitlines()) == 1
+    assert err.startswith(f"reflexlib model: error: --body") and says in err

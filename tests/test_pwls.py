@@ -1,4 +1,5 @@
 """Tests of the PWLS parameter modulator (protocol.md §2)."""
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -6,7 +7,8 @@ import pandas as pd
 import pytest
 
 from reflexlib.params import BOUNDS, INDEX, N, NAMES
-from reflexlib.pwls import Modulator, fit_modulator, local_mean_cot, pwls_weights
+from reflexlib.pwls import (Modulator, SpanWarning, fit_modulator, fit_record_path, local_mean_cot,
+                            outside_span, pwls_weights)
 
 PUBLISHED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "published"
 
@@ -279,3 +281,82 @@ def test_good_modulator_csv_reads_back_bit_identical(tmp_path):
     f2 = tmp_path / "again.csv"
     m.to_csv(f2)
     assert f2.read_bytes() == f.read_bytes()
+
+
+# ---- the speed span of a modulator's data: the fit's record beside the CSV (issue 14) ------------
+
+QUICK = Path(__file__).resolve().parents[1] / "results" / "quick"
+
+
+def test_fit_record_round_trip_keeps_the_span(tmp_path):
+    rng = np.random.default_rng(11)
+    v = rng.uniform(0.8, 1.4, 400)
+    fit = fit_modulator(_dataset(v, 0.5 + 0.1 * rng.random(400), rng), 100.0, degree=4, M=50)
+    assert fit.speed_range == (v.min(), v.max()) and fit.n_samples == 400
+    f = tmp_path / "seed1_A100.csv"
+    fit.to_csv(f)
+    assert fit_record_path(f) == tmp_path / "seed1_A100.fit.json" and fit_record_path(f).is_file()
+    assert list(pd.read_csv(f).columns) == ["parameter"] + [f"w{k}" for k in range(5)]
+    back = Modulator.read_csv(f)
+    assert (back.A, back.M, back.n_samples, back.speed_range) == (100.0, 50, 400, fit.speed_range)
+    assert Modulator.read_csv(f, speed_range=(1.0, 1.1)).speed_range == (1.0, 1.1)  # keyword wins
+    fit_record_path(f).unlink()                 # a CSV without its record: span unknown
+    assert Modulator.read_csv(f).speed_range is None and Modulator.read_csv(f).A is None
+
+
+def test_a_modulator_without_metadata_writes_an_empty_record(tmp_path):
+    f = tmp_path / "m.csv"
+    Modulator(np.ones((N, 2)), speed_range=(1.0, 1.2)).to_csv(f)
+    Modulator(np.ones((N, 2))).to_csv(f)        # overwritten: the old span must not survive
+    assert Modulator.read_csv(f).speed_range is None
+
+
+@pytest.mark.parametrize("record, says", [
+    ("{not json", r"m\.fit\.json: not a readable modulator fit record"),
+    ('{"degree": 3, "speed_range": [1.0, 1.2]}', r"m\.fit\.json: .*degree-3 modulator.*degree 1"),
+    ('{"speed_range": [1.3, 1.2]}', r"m\.fit\.json: .*speed_range must be two finite speeds"),
+    ('[1, 2]', r"m\.fit\.json: .*JSON object"),
+])
+def test_bad_fit_record_is_named(tmp_path, record, says):
+    f = tmp_path / "m.csv"
+    Modulator(np.ones((N, 2))).to_csv(f)
+    fit_record_path(f).write_text(record)
+    with pytest.raises(ValueError, match=says):
+        Modulator.read_csv(f)
+
+
+def test_outside_span():
+    assert outside_span(None, 5.0) is None and outside_span((1.0, 1.2), 1.2) is None
+    msg = outside_span((1.125, 1.367), 1.0)
+    assert "target 1 m/s" in msg and "1.125-1.367 m/s" in msg
+
+
+def test_replace_keeps_a_shared_span():
+    a, b = Modulator(np.ones((N, 2)), speed_range=(1, 2)), Modulator(np.zeros((N, 2)), speed_range=(1, 2))
+    assert a.replace("G_HFL", b).speed_range == (1.0, 2.0)
+    assert a.replace("G_HFL", Modulator(np.zeros((N, 2)))).speed_range is None
+
+
+def test_committed_quick_modulators_know_their_span():
+    csvs = sorted(QUICK.glob("*/modulators/*.csv"))
+    assert csvs
+    for f in csvs:
+        m = Modulator.read_csv(f)
+        lo, hi = m.speed_range
+        assert 0.3 < lo < hi < 2.0 and m.A is not None, f
+
+
+def test_generated_gait_warns_outside_the_span():
+    """The quick modulator at 1.0 m/s (its data: 1.125-1.367 m/s) warns, naming span and target;
+    inside the span, or with the span unknown, it does not (a 5-step protocol: only the warning
+    is tested here)."""
+    from reflexlib.gait import GaitProtocol, generated_gait
+    mod = Modulator.read_csv(QUICK / "normal" / "modulators" / "seed1_A1.csv")
+    short = GaitProtocol(retries=0, max_steps=5)
+    with pytest.warns(SpanWarning, match=r"generated_gait: target 1 m/s .* 1\.125-1\.367 m/s"):
+        generated_gait(mod, 1.0, protocol=short)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SpanWarning)
+        generated_gait(mod, 1.25, protocol=short)
+        mod.speed_range = None
+        generated_gait(mod, 1.0, protocol=short)

@@ -1,0 +1,58 @@
+"""The README's library example runs as written, from the repository root of a clone, and prints
+what its comments say (issue 14: examples that exist)."""
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+NUMBER = re.compile(r"-?\d+(?:\.\d+)?")
+
+
+def library_blocks(readme: str) -> list[str]:
+    """The ```python blocks of the README's section "## The library" (up to the next "## ")."""
+    section = readme.split("\n## The library\n", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"^```python\n(.*?)^```$", section, flags=re.S | re.M)
+
+
+def printed_claims(code: str) -> list[list[str]]:
+    """The numbers of the comment of each ``print(...)`` line, in order."""
+    return [NUMBER.findall(line.split("#", 1)[1]) for line in code.splitlines()
+            if line.startswith("print(") and "#" in line]
+
+
+def agrees(claim: str, line: str) -> bool:
+    """``claim`` (as written, e.g. "1.2707") is one of the line's numbers to its last digit."""
+    digits = len(claim.split(".")[1]) if "." in claim else 0
+    return any(abs(float(x) - float(claim)) <= 0.5 * 10 ** -digits + 1e-12
+               for x in NUMBER.findall(line))
+
+
+def test_the_readme_has_a_library_example():
+    blocks = library_blocks((ROOT / "README.md").read_text())
+    assert blocks and all("results/normal/" not in b for b in blocks)   # the study's, not a clone's
+
+
+def test_agrees_reads_numbers_to_their_last_digit():
+    assert agrees("1.2707", "True 1.2706755565153154 0.51")
+    assert not agrees("1.2707", "True 1.2712 0.51") and not agrees("8017", "8018 rows")
+
+
+@pytest.mark.parametrize("code", library_blocks((ROOT / "README.md").read_text()))
+def test_library_example_runs_as_written(code):
+    """Run from the repository root (as the README says) with a target outside a modulator's data
+    span an error; every number a print's comment gives is printed."""
+    prelude = ("import warnings\nfrom reflexlib.pwls import SpanWarning\n"
+               "warnings.simplefilter('error', SpanWarning)\n")
+    r = subprocess.run([sys.executable, "-c", prelude + code], cwd=ROOT, capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    out = r.stdout.splitlines()
+    claims = printed_claims(code)
+    assert len(out) == len(claims), (out, claims)
+    for line, numbers in zip(out, claims):
+        assert "nan" not in line.lower(), line
+        for claim in numbers:
+            assert agrees(claim, line), f"the README says {claim}, the example printed {line!r}"
