@@ -1,5 +1,17 @@
 """What a set of results depends on: the manifest of a run (config, commit, date, machine,
-package versions, durations), written next to REPORT.md by the workflow's last rule."""
+package versions, durations), written next to REPORT.md by the workflow's last rule.
+
+The commit recorded is the repository's HEAD **when the manifest is made** (the report rule runs
+last, so for a run that began and ended under one commit it is the commit that ran). Beside it,
+``code_commit`` is the last commit of HEAD's history that changed a file outside the run outputs
+(``results/``): HEAD is often a "study progress" commit that only adds checkpoints, and the code
+that ran is the one of ``code_commit``. A run that began under another commit can pass it as
+``started_commit`` (when known); the manifest then records both.
+
+A tree is called dirty only when tracked files **outside the outputs** differ from HEAD: the
+running study's checkpoints are tracked under ``results/normal/chains`` and change constantly, and
+a run's own outputs are not code.
+"""
 from __future__ import annotations
 
 import datetime
@@ -10,19 +22,46 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["manifest"]
+__all__ = ["manifest", "git_state", "OUTPUTS"]
+
+OUTPUTS = ("results",)
+"""Top-level folders of run outputs, left out of the dirty check and of ``code_commit``."""
 
 
-def _git(*args) -> str | None:
+def _git(repo: Path, *args) -> str | None:
+    """git's output (trailing newlines cut), or None when git or the repository is missing."""
     try:
-        return subprocess.run(["git", *args], capture_output=True, text=True, check=True,
-                              cwd=Path(__file__).resolve().parent).stdout.strip()
+        return subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True,
+                              check=True).stdout.rstrip("\n")
     except (OSError, subprocess.CalledProcessError):
         return None
 
 
-def manifest(config: dict, durations: dict | None = None) -> dict:
-    """What a set of results depends on: config, commit, date, package versions, durations."""
+def git_state(repo: str | Path | None = None, outputs=OUTPUTS) -> dict:
+    """The commit and cleanliness of the repository that holds ``repo`` (default: this package's
+    source, i.e. the checkout the workflow runs from).
+
+    Returns ``commit`` (HEAD now), ``code_commit`` (the last commit in HEAD's history that touched
+    a path outside ``outputs``), ``dirty`` (tracked files outside ``outputs`` differ from HEAD,
+    staged or not; untracked files do not count) and ``dirty_files`` (those paths). All are None
+    outside a git repository."""
+    repo = Path(repo) if repo is not None else Path(__file__).resolve().parent
+    top = _git(repo, "rev-parse", "--show-toplevel")
+    if top is None:
+        return {"commit": None, "code_commit": None, "dirty": None, "dirty_files": None}
+    excl = [f":(top,exclude){o}" for o in outputs]
+    head = _git(Path(top), "rev-parse", "HEAD")
+    code = _git(Path(top), "log", "-1", "--format=%H", "HEAD", "--", ":/", *excl)
+    status = _git(Path(top), "status", "--porcelain", "--untracked-files=no", "--", ":/", *excl)
+    files = [line[3:] for line in status.splitlines()] if status else []
+    return {"commit": head, "code_commit": code or None,
+            "dirty": bool(files) if status is not None else None, "dirty_files": files}
+
+
+def manifest(config: dict, durations: dict | None = None, repo: str | Path | None = None,
+             started_commit: str | None = None) -> dict:
+    """What a set of results depends on: config, commit (see the module docstring), date,
+    package versions, durations."""
     pkgs = {}
     for name in ("mujoco", "numpy", "numba", "cma", "pandas", "pyarrow", "matplotlib", "snakemake",
                  "papermill", "reflexlib"):
@@ -30,14 +69,17 @@ def manifest(config: dict, durations: dict | None = None) -> dict:
             pkgs[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             pkgs[name] = None
-    status = _git("status", "--porcelain", "--untracked-files=no")
-    return {
+    git = git_state(repo)
+    out = {
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "commit": _git("rev-parse", "HEAD"),
-        "dirty": bool(status) if status is not None else None,
+        **git,
+        "commit_is": "HEAD when this manifest was made (the report rule, the run's last job)",
         "machine": {"platform": platform.platform(), "python": platform.python_version(),
                     "cpus": os.cpu_count()},
         "packages": pkgs,
         "config": json.loads(json.dumps(config, default=str)),
         "durations_s": durations or {},
     }
+    if started_commit is not None and started_commit != git["commit"]:
+        out["started_commit"] = started_commit
+    return out
