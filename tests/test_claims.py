@@ -1,0 +1,143 @@
+"""reflexlib.claims: verdicts from small hand-made tables. The paper's own numbers, put in our
+tables' shape, must reproduce every claim (the tolerances accept the paper); broken ones must not."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from reflexlib import claims
+from reflexlib.claims import (NOT_APPLICABLE, NOT_REPRODUCED, NOT_TESTABLE, PARTLY, REPRODUCED,
+                              Context, mean_std, verdicts)
+
+TARGETS = claims.PAPER_TARGETS
+
+
+def rel_rows(keycol, values, v_range=(0.7, 1.6), **extra):
+    """A relative-∫CoT table: one row per key with its per-dataset columns."""
+    rows = []
+    for key, per in values.items():
+        rows.append({keycol: key, **extra, "v_min": v_range[0], "v_max": v_range[1],
+                     **{f"rel_dataset{d + 1}": x for d, x in enumerate(per)}})
+    return pd.DataFrame(rows)
+
+
+def paper_tables(v_range=(0.7, 1.6)):
+    """The paper's numbers (published_numbers.md) in the shape of our tables."""
+    ds = pd.DataFrame({"condition": "normal", "dataset": [1, 2, 3], "n_trials": claims.PAPER_TRIALS,
+                       "n_walking": claims.PAPER_SAMPLES, "speed_min": claims.PAPER_SPEED_MIN,
+                       "speed_max": claims.PAPER_SPEED_MAX})
+    wt = pd.DataFrame({"condition": "normal", "dataset": [1, 2, 3, 1, 2], "generations": 300,
+                       "chain": ["up"] * 3 + ["down"] * 2, "target": [1.3] * 3 + [1.2] * 2,
+                       "walking_fraction": [0.393, 0.429, 0.407, 0.426, 0.373]})
+    gg = pd.DataFrame([dict(condition="normal", dataset=d, variant=f"A={a}", target=t, steady=True,
+                            speed=t - 0.035 if t == 0.75 else t + 0.01,
+                            cot=0.44 + 0.13 * (t - 0.75) / 0.85)
+                       for d in (1, 2, 3) for a in ("1", "1e6") for t in TARGETS])
+    fig10 = rel_rows("variant", {"A=1": [1, 1, 1], "A=10": [0.99905, 0.99466, 0.99684],
+                                 "A=100": [0.99688, 0.99291, 0.99500],
+                                 "A=1e4": [0.99457, 0.98940, 0.99453],
+                                 "A=1e6": [0.99357, 0.98706, 0.99253]}, v_range)
+    fig10["A"] = [1, 10, 100, 1e4, 1e6]
+    deltas = {"G_HFL": [1.26, 1.84, 0.27], "l_off_HAM": [0.49, 0.74, 1.44], "theta_ref": [0.5, 0.9, 0.73],
+              "l_off_HFL": [0.36, 0.36, 0.36], "d_SP": [0.28, 0.1, 0.46]}
+    fig12 = pd.DataFrame([{"param": p, "v_min": v_range[0], "v_max": v_range[1],
+                           **{f"delta_dataset{d + 1}": x / 100 for d, x in enumerate(v)}}
+                          for p, v in deltas.items()])
+    fig14 = rel_rows("variant", {"circuits12": [0.98426, 0.98626, 0.98826],
+                                 "all": [0.99357, 0.98706, 0.99294]}, v_range)
+    fig15 = pd.DataFrame({"muscle": ["HFL", "GLU", "HAM", "SOL"], "A1": [907.0, 975.0, 2488.0, 1635.0],
+                          "circuits12_minus_A1": [-78.0, -23.0, -97.0, 30.0], "v_tar": 1.0})
+    fig17 = pd.DataFrame({"variant": ["A1", "circuits12", "Amax"], "n_swings": 20,
+                          "mean_u_HFL_swing": [0.30, 0.25, 0.26]})
+    fig8 = pd.DataFrame([dict(speed=v, variable=k, R=r, steady=True)
+                         for v in claims.PAPER_FIG8_SPEEDS
+                         for k, r in (("grf_z", 0.4), ("grf_x", 0.2), ("hip", 0.96), ("knee", 0.98),
+                                      ("ankle", -0.07))])
+    fig9 = pd.DataFrame({"schedule": ["A", "B"], "status": "steady", "steady": True, "walked_s": [64.0, 66.0],
+                         "rms_error": [0.034, 0.028], "lag_s": [0.25, 0.275]})
+    fig18 = pd.concat([rel_rows("key", {"circuits12": [c - cs, c + cs], "all": [a - s, a + s]},
+                                condition=cond)
+                       for cond, ((c, cs), (a, s)) in claims.PAPER_CIRCUITS.items() if cond != "normal"])
+    return {"dataset_summary": ds, "dataset_walking_by_target": wt, "generated_gaits": gg,
+            "fig10_relative_integrated_cot": fig10, "fig12_substitution_ranking": fig12,
+            "fig14_circuits": fig14, "fig15_muscle_energy": fig15, "fig17_hfl_swing": fig17,
+            "fig08_correlation": fig8, "fig09_tracking": fig9, "fig18_robustness": fig18}
+
+
+def by_key(v):
+    return v.set_index("key")
+
+
+def test_mean_std_is_ddof0_over_finite_values():
+    assert mean_std([1.0, 3.0, np.nan]) == (2.0, 1.0, 2)
+    assert mean_std([np.nan])[2] == 0
+
+
+def test_the_papers_numbers_reproduce_every_claim():
+    v = by_key(verdicts(paper_tables()))
+    assert len(v) == len(claims.CLAIMS)
+    assert (v["verdict"] == REPRODUCED).all(), v.loc[v["verdict"] != REPRODUCED, ["verdict", "why"]]
+    assert v.loc["samples", "n"] == 3
+    assert v.loc["rel_A1e6", "ours"] == "0.9911 ± 0.0029"        # mean ± np.std over datasets
+    assert v.loc["robust_other_cost", "n"] == 2
+
+
+def test_not_reproduced():
+    t = paper_tables()
+    t["dataset_summary"]["n_walking"] = [10_000, 12_000, 9_000]
+    t["generated_gaits"].loc[t["generated_gaits"]["target"] > 1.2, "steady"] = False
+    t["fig10_relative_integrated_cot"]["rel_dataset1"] = [1, 1.002, 1.004, 1.006, 1.01]
+    t["fig10_relative_integrated_cot"][["rel_dataset2", "rel_dataset3"]] = np.nan
+    t["fig14_circuits"].loc[0, ["rel_dataset1", "rel_dataset2", "rel_dataset3"]] = [1.01, 1.0, 1.02]
+    t["fig15_muscle_energy"]["circuits12_minus_A1"] = [5.0, -23.0, -97.0, 30.0]
+    t["fig17_hfl_swing"]["mean_u_HFL_swing"] = [0.25, 0.30, 0.26]
+    t["fig08_correlation"].loc[t["fig08_correlation"]["variable"] == "knee", "R"] = 0.5
+    t["fig09_tracking"]["steady"] = False
+    v = by_key(verdicts(t))
+    for key in ("samples", "steady", "falls_with_A", "rel_A1e6", "circuits", "energy", "swing",
+                "hip_knee", "tracking"):
+        assert v.loc[key, "verdict"] == NOT_REPRODUCED, key
+    assert v.loc["rel_A1e6", "n"] == 1
+    assert v.loc["span", "verdict"] == REPRODUCED                 # the others are untouched
+
+
+def test_partly():
+    t = paper_tables()
+    t["fig14_circuits"].loc[0, ["rel_dataset1", "rel_dataset2", "rel_dataset3"]] = 0.999   # lower, not as low
+    t["fig12_substitution_ranking"].loc[0, ["delta_dataset1", "delta_dataset2", "delta_dataset3"]] = 0.001
+    t["fig10_relative_integrated_cot"]["rel_dataset1"] = [1, 0.99, 1.0, 0.97, 0.97]   # rises at 100
+    t["fig09_tracking"].loc[0, "steady"] = False
+    t["fig15_muscle_energy"]["circuits12_minus_A1"] = [-78.0, 0.0, -97.0, 30.0]
+    v = by_key(verdicts(t))
+    for key in ("circuits", "top_parameters", "falls_with_A", "rel_A1e6", "tracking", "energy"):
+        assert v.loc[key, "verdict"] == PARTLY, key
+
+
+@pytest.mark.parametrize("has_datasets", [True, False])
+def test_missing_tables(has_datasets):
+    v = by_key(verdicts({}, Context(has_datasets=has_datasets)))
+    dataset_claims = ["samples", "first_target", "span"]
+    assert (v.drop(dataset_claims)["verdict"] == NOT_TESTABLE).all()
+    assert (v.loc[dataset_claims, "verdict"] == (NOT_TESTABLE if has_datasets else NOT_APPLICABLE)).all()
+    assert (v["n"] == 0).all()
+    assert v.loc["robust_short_body", "why"].startswith("not yet run")
+
+
+def test_a_small_run_shows_its_numbers_but_is_not_tested_where_sizes_scale():
+    t = paper_tables(v_range=(1.1, 1.3))
+    t["dataset_summary"]["n_trials"] = 3600
+    t["dataset_walking_by_target"]["generations"] = 20
+    t["generated_gaits"] = t["generated_gaits"][t["generated_gaits"]["target"].between(1.05, 1.35)]
+    v = by_key(verdicts(t))
+    for key in ("samples", "first_target", "span", "steady", "cot_range", "rel_A1e6", "top_parameters"):
+        assert v.loc[key, "verdict"] == NOT_TESTABLE, key
+        assert v.loc[key, "ours"] != "—", key
+    for key in ("falls_with_A", "circuits", "speed_error"):        # directions, any range
+        assert v.loc[key, "verdict"] == REPRODUCED, key
+
+
+def test_other_condition_rows_are_ignored():
+    t = paper_tables()
+    t["dataset_summary"]["condition"] = "other_cost"
+    assert by_key(verdicts(t)).loc["samples", "verdict"] == NOT_TESTABLE
+    v = by_key(verdicts(paper_tables(), Context(figure_condition="other_cost")))
+    assert v.loc["circuits", "verdict"] == NOT_TESTABLE
