@@ -282,7 +282,7 @@ def check_speed_error(tables, ctx):
     if not len(st):
         return "no steady gait", 0, NOT_TESTABLE, "n = 0: no steady gait"
     err = (st["speed"] - st["target"]).abs()
-    ours = f"|speed − target| median {err.median():.3f}, max {err.max():.3f} m/s"
+    ours = f"speed error median {err.median():.3f}, max {err.max():.3f} m/s"
     n = st["dataset"].nunique()
     if err.max() <= SPEED_TOL:
         return ours, n, REPRODUCED, f"every steady gait within {SPEED_TOL} m/s"
@@ -311,6 +311,10 @@ def check_cot_range(tables, ctx):
 
 
 # ---------------------------------------------------------------- ∫CoT (Figs 10-14)
+def _over(t) -> str:
+    return f"∫CoT over {float(t['v_min'].iloc[0]):g}–{float(t['v_max'].iloc[0]):g} m/s"
+
+
 def _range_why(t) -> str | None:
     """Why a relative ∫CoT's size is not comparable (range narrower than CORE_RANGE), or None."""
     lo, hi = float(t["v_min"].iloc[0]), float(t["v_max"].iloc[0])
@@ -347,13 +351,12 @@ def check_falls_with_A(tables, ctx):
     ours = "; ".join(f"A = {format_A(a)}: {m[0]:.4f}" for a, m in means.items())
     n = max(m[2] for m in means.values())
     seq = [m[0] for m in means.values()]
-    span = f"(∫CoT over {float(t['v_min'].iloc[0]):g}–{float(t['v_max'].iloc[0]):g} m/s" + (
-        f"; only A = 1 and {format_A(next(iter(means)))} run)" if len(means) == 1 else ")")
+    span = _over(t) + (f"; only A = 1 and {format_A(next(iter(means)))} run" if len(means) == 1 else "")
     if seq[-1] >= 1:
-        return ours, n, NOT_REPRODUCED, f"not lower at the largest A {span}"
+        return ours, n, NOT_REPRODUCED, f"not lower at the largest A; {span}"
     if all(b <= a + FALL_TOL for a, b in zip([1.0] + seq, seq)):
-        return ours, n, REPRODUCED, f"lower than 1 and falling with A (rises ≤ {FALL_TOL}) {span}"
-    return ours, n, PARTLY, f"lower at the largest A, but rising by more than {FALL_TOL} between some A {span}"
+        return ours, n, REPRODUCED, f"lower than 1 and falling with A (no rise > {FALL_TOL}); {span}"
+    return ours, n, PARTLY, f"lower at the largest A, but rising by more than {FALL_TOL} between some A; {span}"
 
 
 def check_rel_Amax(tables, ctx):
@@ -411,12 +414,12 @@ def circuits_verdict(c12, all56, t) -> tuple:
         return "—", 0, NOT_TESTABLE, "n = 0: no dataset with the ∫CoT of both (too few steady gaits)"
     ours = f"1&2 {_ms(c12)} vs all {_ms(all56)}"
     n, gap = len(c12), float(c12.mean() - all56.mean())
-    span = f"(∫CoT over {float(t['v_min'].iloc[0]):g}–{float(t['v_max'].iloc[0]):g} m/s)"
+    span = _over(t)
     if c12.mean() >= 1:
-        return ours, n, NOT_REPRODUCED, f"circuits 1&2 do not lower ∫CoT {span}"
+        return ours, n, NOT_REPRODUCED, f"circuits 1&2 do not lower ∫CoT; {span}"
     if gap <= MATCH_TOL:
-        return ours, n, REPRODUCED, f"1&2 − all = {gap:+.4f} ≤ {MATCH_TOL} {span}"
-    return ours, n, PARTLY, f"1&2 lower ∫CoT, but by {gap:.4f} less than all 56 (> {MATCH_TOL}) {span}"
+        return ours, n, REPRODUCED, f"1&2 − all = {gap:+.4f} ≤ {MATCH_TOL}; {span}"
+    return ours, n, PARTLY, f"1&2 lower ∫CoT, but by {gap:.4f} less than all 56 (> {MATCH_TOL}); {span}"
 
 
 def check_circuits(tables, ctx):
@@ -431,6 +434,8 @@ def check_circuits(tables, ctx):
 
 def check_robustness(cond):
     def check(tables, ctx):
+        if not ctx.has_datasets:
+            return "—", 0, NOT_APPLICABLE, "the paper's own modulators: only normal dataset 1's are published"
         t = _table(tables, "fig18_robustness", cond)
         if t is None:
             return "—", 0, NOT_TESTABLE, f"not yet run: no {cond} rows in fig18_robustness.csv"

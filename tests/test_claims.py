@@ -114,12 +114,15 @@ def test_partly():
 
 @pytest.mark.parametrize("has_datasets", [True, False])
 def test_missing_tables(has_datasets):
+    """No table: nothing testable; in a run of the paper's own modulators (no dataset of ours,
+    normal dataset 1 only) the dataset and robustness claims do not apply."""
     v = by_key(verdicts({}, Context(has_datasets=has_datasets)))
-    dataset_claims = ["samples", "first_target", "span"]
-    assert (v.drop(dataset_claims)["verdict"] == NOT_TESTABLE).all()
-    assert (v.loc[dataset_claims, "verdict"] == (NOT_TESTABLE if has_datasets else NOT_APPLICABLE)).all()
+    own = ["samples", "first_target", "span", "robust_short_body", "robust_double_delay", "robust_other_cost"]
+    assert (v.drop(own)["verdict"] == NOT_TESTABLE).all()
+    assert (v.loc[own, "verdict"] == (NOT_TESTABLE if has_datasets else NOT_APPLICABLE)).all()
     assert (v["n"] == 0).all()
-    assert v.loc["robust_short_body", "why"].startswith("not yet run")
+    if has_datasets:
+        assert v.loc["robust_short_body", "why"].startswith("not yet run")
 
 
 def test_a_small_run_shows_its_numbers_but_is_not_tested_where_sizes_scale():

@@ -187,6 +187,7 @@ rule report:
     output:
         report=f"{R}/REPORT.md",
         manifest=f"{R}/manifest.json",
+        claims=f"{TABS}/claims.csv",
     log:
         f"{R}/logs/report.log",
     params:

@@ -1,9 +1,12 @@
-"""Rule report: REPORT.md (each figure beside the paper's claim and our number) and manifest.json."""
+"""Rule report: REPORT.md (a verdict for every claim of the paper, then each figure beside the
+paper's claim and our number), tables/claims.csv (the verdicts, reflexlib.claims) and
+manifest.json (reflexlib.provenance)."""
 import json
 from pathlib import Path
 
 import pandas as pd
 
+from reflexlib import claims
 from reflexlib.provenance import manifest
 from reflexlib.study import condition
 
@@ -33,7 +36,8 @@ def md(df: pd.DataFrame, nd=4, cols=None) -> str:
     cols = list(df.columns)
     out = ["| " + " | ".join(map(str, cols)) + " |", "|" + "---|" * len(cols)]
     for _, r in df.iterrows():
-        out.append("| " + " | ".join(fmt(r[c], nd) if isinstance(r[c], float) else str(r[c]) for c in cols) + " |")
+        out.append("| " + " | ".join((fmt(r[c], nd) if isinstance(r[c], float) else str(r[c])).replace("|", "\\|")
+                                     for c in cols) + " |")
     return "\n".join(out) + "\n"
 
 
@@ -50,13 +54,49 @@ for b in sorted((R / "benchmarks").glob("*.tsv")):
 man = manifest(sm.config, durations)
 Path(sm.output.manifest).write_text(json.dumps(man, indent=1))
 
+
+def provenance_line(man) -> str:
+    """The commit that ran (HEAD when this report was made), the last commit that changed code,
+    and whether tracked files outside results/ differ from it (reflexlib.provenance)."""
+    if man["commit"] is None:
+        return f"- commit unknown (not a git checkout), {man['date']}"
+    code = ("" if man["code_commit"] in (None, man["commit"])
+            else f"; its code is that of `{man['code_commit'][:12]}` (later commits change only results/)")
+    if man["dirty"]:
+        files = man["dirty_files"]
+        state = (f"**dirty**: {len(files)} tracked file(s) outside results/ differ from it "
+                 f"({', '.join(f'`{f}`' for f in files[:5])}{', …' if len(files) > 5 else ''})")
+    else:
+        state = "clean (no tracked file outside results/ differs)"
+    return f"- commit `{man['commit']}` (HEAD when this report was made{code}); tree {state}; {man['date']}"
+
+
 s = ["# Reproduction report\n",
      "Koseki, Hayashibe & Owaki (2024), PLOS Comput Biol 20(1): e1011771, reproduced by `reflexlib`.\n",
      f"- results: `{R}`; conditions run: {', '.join(sm.config['run'])}",
-     f"- commit `{man['commit']}`{' (dirty tree)' if man['dirty'] else ''}, {man['date']}, "
-     f"MuJoCo {man['packages']['mujoco']}, {man['machine']['cpus']} CPUs",
-     f"- measured job time (sum of Snakemake benchmarks): {sum(durations.values()) / 60:.1f} min "
-     f"over {len(durations)} timed jobs; see `manifest.json`\n"]
+     provenance_line(man),
+     f"- MuJoCo {man['packages']['mujoco']}, {man['machine']['cpus']} CPUs; measured job time (sum of "
+     f"Snakemake benchmarks): {sum(durations.values()) / 60:.1f} min over {len(durations)} timed jobs; "
+     "see `manifest.json`\n"]
+
+# The verdicts (reflexlib.claims): the condition that plays the paper's normal one
+run = sm.config["run"]
+NORMAL = "normal" if "normal" in run else sm.config["figure_condition"]
+HAS_DATASETS = condition(sm.config, NORMAL).modulators is None
+TABLES = {p.stem: pd.read_csv(p) for p in sorted(T.glob("*.csv")) if p.name != "claims.csv"}
+verdicts = claims.verdicts(TABLES, claims.Context(NORMAL, HAS_DATASETS, sm.config["figure_condition"]))
+verdicts.to_csv(sm.output.claims, index=False)
+counts = verdicts["verdict"].value_counts()
+s += ["## Verdicts\n",
+      f"Each claim of the paper for the normal condition (here `{NORMAL}`"
+      + ("" if HAS_DATASETS else ": the paper's own modulators of normal dataset 1, so n = 1 and no dataset")
+      + "), the paper's number (`published_numbers.md`), ours (mean ± std over datasets, `np.std` "
+      "ddof = 0; n = datasets, 1 for the figure runs of the first dataset) and a verdict. The "
+      "tolerances are named and justified in `reflexlib/claims.py`, fixed before our numbers; the "
+      "table is also `tables/claims.csv`. "
+      + ", ".join(f"{counts.get(v, 0)} {v}" for v in claims.VERDICTS if counts.get(v, 0)) + ".\n",
+      md(verdicts.rename(columns={"figure": "fig"}),
+         cols=["fig", "claim", "paper", "ours", "n", "verdict", "why"]), ""]
 
 ds = table("dataset_summary.csv")
 
@@ -90,7 +130,8 @@ if warn:
 s += ["## Fig 6 — the datasets\n",
       "Paper: about half of the 102,000 trials walk (about 50,000 samples per dataset); samples span "
       "about 0.56–1.69 m/s; CoT over speed is concave-up.\n", fig("fig06_dataset", "Fig 6"),
-      fig("figS1_convergence", "S1"), md(ds)]
+      fig("figS1_convergence", "S1"),
+      md(ds) if HAS_DATASETS else "_Not applicable: this run analyses the paper's own modulators and has no dataset._\n"]
 
 gg = table("generated_gaits.csv")
 s += ["## Generated gaits (Fig 10 left, protocol §3)\n",
@@ -121,6 +162,10 @@ s += ["## Figs 11–12 — single-parameter substitution\n",
       "Paper: three parameters move ∫CoT by more than 0.5%: G_HFL, l_off_HAM and theta_ref.\n",
       fig("fig11_substitution", "Fig 11")]
 rk = table("fig12_substitution_ranking.csv")
+if rk is not None and (rk["n"] == 0).any():     # a parameter with no ∫CoT has no rank
+    s.append(f"{int((rk['n'] == 0).sum())} of {len(rk)} parameters have n = 0 (no ∫CoT: too few steady "
+             "gaits) and are not ranked.\n")
+    rk = rk[rk["n"] > 0]
 s.append(md(rk.head(10) if rk is not None else None, cols=["param", "rank", "mean", "std", "n", "circuit"]))
 
 s += ["## Fig 14 — reflex circuits\n",
