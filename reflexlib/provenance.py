@@ -6,7 +6,8 @@ last, so for a run that began and ended under one commit it is the commit that r
 ``code_commit`` is the last commit of HEAD's history that changed a file outside the run outputs
 (``results/``): HEAD is often a "study progress" commit that only adds checkpoints, and the code
 that ran is the one of ``code_commit``. A run that began under another commit can pass it as
-``started_commit`` (when known); the manifest then records both.
+``started_commit`` (when known); the manifest then records both, and whether the earlier one is
+in HEAD's history (a commit rewritten since is not).
 
 A tree is called dirty only when tracked files **outside the outputs** differ from HEAD: the
 running study's checkpoints are tracked under ``results/normal/chains`` and change constantly, and
@@ -22,7 +23,7 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["manifest", "git_state", "OUTPUTS"]
+__all__ = ["manifest", "git_state", "in_history", "OUTPUTS"]
 
 OUTPUTS = ("results",)
 """Top-level folders of run outputs, left out of the dirty check and of ``code_commit``."""
@@ -82,4 +83,13 @@ def manifest(config: dict, durations: dict | None = None, repo: str | Path | Non
     }
     if started_commit is not None and started_commit != git["commit"]:
         out["started_commit"] = started_commit
+        out["started_commit_in_history"] = in_history(started_commit, repo)
     return out
+
+
+def in_history(commit: str, repo: str | Path | None = None) -> bool | None:
+    """Whether ``commit`` is HEAD or one of its ancestors (None outside a git repository)."""
+    repo = Path(repo) if repo is not None else Path(__file__).resolve().parent
+    if _git(repo, "rev-parse", "--git-dir") is None:
+        return None
+    return _git(repo, "merge-base", "--is-ancestor", commit, "HEAD") is not None

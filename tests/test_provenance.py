@@ -64,4 +64,7 @@ def test_manifest_records_both_commits_when_the_run_began_elsewhere(repo):
     path, code, head = repo
     m = manifest({"run": ["normal"]}, {"job": 1.0}, repo=path, started_commit=code)
     assert m["commit"] == head and m["started_commit"] == code and m["dirty"] is False
+    assert m["started_commit_in_history"] is True
+    gone = manifest({}, repo=path, started_commit="0" * 40)          # e.g. amended away since
+    assert gone["started_commit_in_history"] is False
     assert "started_commit" not in manifest({}, repo=path, started_commit=head)

@@ -51,7 +51,9 @@ durations = {}
 for b in sorted((R / "benchmarks").glob("*.tsv")):
     d = pd.read_csv(b, sep="\t")
     durations[b.stem] = float(d["s"].iloc[-1])
-man = manifest(sm.config, durations)
+# When the report is made alone for an earlier run (its tables and figures made under another
+# commit), the caller can name that commit as params.started_commit; the rule does not set it.
+man = manifest(sm.config, durations, started_commit=getattr(sm.params, "started_commit", None))
 Path(sm.output.manifest).write_text(json.dumps(man, indent=1))
 
 
@@ -68,7 +70,12 @@ def provenance_line(man) -> str:
                  f"({', '.join(f'`{f}`' for f in files[:5])}{', …' if len(files) > 5 else ''})")
     else:
         state = "clean (no tracked file outside results/ differs)"
-    return f"- commit `{man['commit']}` (HEAD when this report was made{code}); tree {state}; {man['date']}"
+    earlier = ""
+    if man.get("started_commit"):
+        earlier = (f"; the tables and figures were made earlier under `{man['started_commit'][:12]}`"
+                   + ("" if man["started_commit_in_history"] else " (not in this history: rewritten since)"))
+    return (f"- commit `{man['commit']}` (HEAD when this report was made{code}); tree {state}{earlier}; "
+            f"{man['date']}")
 
 
 s = ["# Reproduction report\n",
