@@ -167,41 +167,39 @@ def _speeds(values) -> str:
 
 
 # ---------------------------------------------------------------- Fig 6, the datasets
-def _datasets(tables, ctx, need_scale=True):
-    """(rows, None) or (None, verdict tuple) for the dataset claims."""
+def _datasets(tables, ctx):
+    """The normal condition's dataset_summary rows (or None) and why they cannot be tested against
+    the paper's numbers, as (verdict, why), or None when they can."""
     if not ctx.has_datasets:
-        return None, ("—", 0, NOT_APPLICABLE, "the paper's own modulators: this run has no dataset")
+        return None, (NOT_APPLICABLE, "the paper's own modulators: this run has no dataset")
     ds = _table(tables, "dataset_summary", ctx.condition)
     if ds is None:
-        return None, _missing("dataset_summary", ctx.condition)
-    small = ds[ds["n_trials"] < 0.99 * PAPER_TRIALS]
-    if need_scale and len(small):
-        return None, (None, len(ds), NOT_TESTABLE,
-                      f"datasets of {int(small['n_trials'].min()):,} trials, the paper's {PAPER_TRIALS:,}: "
-                      "the number grows with the run")
+        return None, _missing("dataset_summary", ctx.condition)[2:]
+    if (ds["n_trials"] < 0.99 * PAPER_TRIALS).any():
+        return ds, (NOT_TESTABLE, f"datasets of {int(ds['n_trials'].min()):,} trials, the paper's "
+                                  f"{PAPER_TRIALS:,}: the number grows with the run")
     return ds, None
 
 
 def check_samples(tables, ctx):
-    ds, out = _datasets(tables, ctx)
-    if ds is not None:
-        v = ds["n_walking"].to_numpy(float)
-        ours = _ms(v, 0)
-        lo, hi = min(PAPER_SAMPLES), max(PAPER_SAMPLES)
-        if all((1 - SAMPLES_TOL) * lo <= x <= (1 + SAMPLES_TOL) * hi for x in v):
-            return ours, len(v), REPRODUCED, f"every dataset within {SAMPLES_TOL:.0%} of {lo:,}–{hi:,}"
-        if all(0.5 * lo <= x <= 1.5 * hi for x in v):
-            return ours, len(v), PARTLY, f"within 50% of {lo:,}–{hi:,}, not {SAMPLES_TOL:.0%}"
-        return ours, len(v), NOT_REPRODUCED, f"a dataset more than 50% outside {lo:,}–{hi:,}"
-    if out[0] is None:      # too small: show our numbers anyway
-        ds = _table(tables, "dataset_summary", ctx.condition)
-        return (_ms(ds["n_walking"], 0),) + out[1:]
-    return out
+    ds, bad = _datasets(tables, ctx)
+    if ds is None:
+        return ("—", 0) + bad
+    v, n = ds["n_walking"].to_numpy(float), len(ds)
+    ours = _ms(v, 0)
+    if bad:
+        return (ours, n) + bad
+    lo, hi = min(PAPER_SAMPLES), max(PAPER_SAMPLES)
+    if all((1 - SAMPLES_TOL) * lo <= x <= (1 + SAMPLES_TOL) * hi for x in v):
+        return ours, n, REPRODUCED, f"every dataset within {SAMPLES_TOL:.0%} of {lo:,}–{hi:,}"
+    if all(0.5 * lo <= x <= 1.5 * hi for x in v):
+        return ours, n, PARTLY, f"within 50% of {lo:,}–{hi:,}, not {SAMPLES_TOL:.0%}"
+    return ours, n, NOT_REPRODUCED, f"a dataset more than 50% outside {lo:,}–{hi:,}"
 
 
 def check_first_target(tables, ctx):
     if not ctx.has_datasets:
-        return _datasets(tables, ctx)[1]
+        return ("—", 0) + _datasets(tables, ctx)[1]
     wt = _table(tables, "dataset_walking_by_target", ctx.condition)
     if wt is None:
         return _missing("dataset_walking_by_target", ctx.condition)
@@ -209,30 +207,29 @@ def check_first_target(tables, ctx):
                        for chain, (v, _) in PAPER_FIRST_TARGET.items()])
     if not len(first):
         return "—", 0, NOT_TESTABLE, "no row for the first targets (1.3 up, 1.2 down)"
-    ours = _ms(first["walking_fraction"], 1, 100, "%")
+    ours = f"{_ms(first['walking_fraction'], 1, 100, '%')} over {len(first)} chains"
+    n = first["dataset"].nunique()
     if (first["generations"] < PAPER_GENERATIONS).any():
-        return (ours, len(first), NOT_TESTABLE,
+        return (ours, n, NOT_TESTABLE,
                 f"{int(first['generations'].min())} generations per target, the paper's {PAPER_GENERATIONS}")
     m = float(first["walking_fraction"].mean())
     pub = [f for _, fr in PAPER_FIRST_TARGET.values() for f in fr]
     lo, hi = min(pub), max(pub)
     if lo - FRACTION_TOL <= m <= hi + FRACTION_TOL:
-        return ours, len(first), REPRODUCED, f"mean over chains within {FRACTION_TOL:.0%} points of {lo:.1%}–{hi:.1%}"
+        return ours, n, REPRODUCED, f"mean over chains within {FRACTION_TOL:.0%} points of {lo:.1%}–{hi:.1%}"
     if lo - 2 * FRACTION_TOL <= m <= hi + 2 * FRACTION_TOL:
-        return ours, len(first), PARTLY, f"mean within {2 * FRACTION_TOL:.0%} points, not {FRACTION_TOL:.0%}"
-    return ours, len(first), NOT_REPRODUCED, f"mean more than {2 * FRACTION_TOL:.0%} points outside {lo:.1%}–{hi:.1%}"
+        return ours, n, PARTLY, f"mean within {2 * FRACTION_TOL:.0%} points, not {FRACTION_TOL:.0%}"
+    return ours, n, NOT_REPRODUCED, f"mean more than {2 * FRACTION_TOL:.0%} points outside {lo:.1%}–{hi:.1%}"
 
 
 def check_span(tables, ctx):
-    ds, out = _datasets(tables, ctx)
-    show = ds if ds is not None else (_table(tables, "dataset_summary", ctx.condition) if out[0] is None else None)
-    if show is None:
-        return out
-    ours = f"{_ms(show['speed_min'], 3)} to {_ms(show['speed_max'], 3)} m/s"
+    ds, bad = _datasets(tables, ctx)
     if ds is None:
-        return (ours,) + out[1:]
+        return ("—", 0) + bad
+    ours, n = f"{_ms(ds['speed_min'], 3)} to {_ms(ds['speed_max'], 3)} m/s", len(ds)
+    if bad:
+        return (ours, n) + bad
     lo, hi = float(ds["speed_min"].mean()), float(ds["speed_max"].mean())
-    n = len(ds)
     if abs(lo - np.mean(PAPER_SPEED_MIN)) <= SPAN_TOL and abs(hi - np.mean(PAPER_SPEED_MAX)) <= SPAN_TOL:
         return ours, n, REPRODUCED, f"both ends within {SPAN_TOL} m/s of the published means"
     if (ds["speed_min"] <= min(PAPER_TARGETS)).all() and (ds["speed_max"] >= max(PAPER_TARGETS)).all():

@@ -16,6 +16,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from reflexlib import claims
+
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 #: what a run writes into a checkout, and what is not the workflow's: not copied
@@ -166,6 +168,7 @@ def test_smoke_run_end_to_end(snakemake, tmp_path):
     assert "Fig 10" in report and "Fig 18" in report
     # the smoke datasets reach about 1.2 m/s; the gait target 1.3 lies outside: said in the report
     assert "## Warnings" in report and "gait targets 1.3" in report
+    assert "## Verdicts" in report and len(pd.read_csv(out / "tables" / "claims.csv")) == len(claims.CLAIMS)
     figures = {p.stem for p in (out / "figures").glob("*.png")}
     for f in ("fig04_modulator", "fig05_pwls_toy", "fig06_dataset", "figS1_convergence",
               "fig07_snapshots", "fig08_gait_cycle", "fig09_speed_control", "fig10_cot",
