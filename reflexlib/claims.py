@@ -27,7 +27,7 @@ import pandas as pd
 
 from .study import format_A
 
-__all__ = ["Context", "Claim", "CLAIMS", "VERDICTS", "verdicts", "mean_std"]
+__all__ = ["Context", "Claim", "CLAIMS", "VERDICTS", "verdicts", "mean_std", "protocol_note"]
 
 REPRODUCED, PARTLY, NOT_REPRODUCED = "reproduced", "partly", "not reproduced"
 NOT_TESTABLE, NOT_APPLICABLE = "not testable", "not applicable"
@@ -58,6 +58,9 @@ PAPER_CIRCUITS = {  # Figs 14 and 18: (circuits 1&2, all 56), each (mean, std)
 PAPER_TRACKING = {"a": (0.034, 0.25), "b": (0.028, 0.275)}
 """Fig 9: RMS error against a 1 s moving average (m/s) and best lag (s), schedules (a), (b)."""
 PAPER_FIG8_SPEEDS = (0.9, 1.25, 1.6)
+PAPER_PROTOCOL = dict(start_target=1.251, ramp_step=0.005, ramp_every=10, switch_x=5.0,
+                      measure_from=20.0, measure_to=50.0, max_steps=100_000)
+"""The generated-gait protocol of protocol.md §3 (the retry's count and seed aside)."""
 
 # ---------------------------------------------------------------- tolerances
 SAMPLES_TOL = 0.10
@@ -116,6 +119,8 @@ class Context:
     condition: str = "normal"
     has_datasets: bool = True
     figure_condition: str = "normal"
+    protocol: str | None = None
+    """Why the run's generated gaits are not the paper's protocol (:func:`protocol_note`), or None."""
 
 
 @dataclass(frozen=True)
@@ -125,6 +130,17 @@ class Claim:
     claim: str
     paper: str
     check: Callable[[Mapping, Context], tuple]
+    gaits: bool = True
+    """Whether the claim rests on generated gaits (so on the gait protocol)."""
+
+
+def protocol_note(protocol: Mapping) -> str | None:
+    """Why a gait protocol (the fields of reflexlib.gait.GaitProtocol) is not the paper's, or None."""
+    diff = {k: protocol[k] for k, v in PAPER_PROTOCOL.items() if k in protocol and float(protocol[k]) != v}
+    if not diff:
+        return None
+    return "not the paper's gait protocol (" + ", ".join(f"{k} {v:g}, the paper's {PAPER_PROTOCOL[k]:g}"
+                                                        for k, v in diff.items()) + ")"
 
 
 # ---------------------------------------------------------------- helpers
@@ -558,10 +574,12 @@ def _circ(cond):
 
 
 CLAIMS = (
-    Claim("samples", "Fig 6", "walking samples per dataset", "51,053 / 49,171 / 52,822 (n = 3)", check_samples),
+    Claim("samples", "Fig 6", "walking samples per dataset", "51,053 / 49,171 / 52,822 (n = 3)", check_samples,
+          gaits=False),
     Claim("first_target", "Fig 6, S1", "walking fraction of the first target (1.3 up, 1.2 down)",
-          "39.3 / 42.9 / 40.7% up, 42.6 / 37.3% down", check_first_target),
-    Claim("span", "Fig 6", "speed span of the samples", "0.565–1.691, 0.580–1.634, 0.563–1.615 m/s", check_span),
+          "39.3 / 42.9 / 40.7% up, 42.6 / 37.3% down", check_first_target, gaits=False),
+    Claim("span", "Fig 6", "speed span of the samples", "0.565–1.691, 0.580–1.634, 0.563–1.615 m/s", check_span,
+          gaits=False),
     Claim("steady", "Fig 10", "generated gaits steady at every target 0.75–1.6 for every A",
           "all steady (n = 3)", check_steady),
     Claim("speed_error", "Fig 10", "measured speed near the target", "within about 0.04 m/s", check_speed_error),
@@ -586,11 +604,14 @@ CLAIMS = (
 
 
 def verdicts(tables: Mapping[str, pd.DataFrame | None], ctx: Context = Context()) -> pd.DataFrame:
-    """One row per claim of :data:`CLAIMS`: figure, claim, paper, ours, n, verdict, why."""
+    """One row per claim of :data:`CLAIMS`: figure, claim, paper, ours, n, verdict, why. A claim
+    on generated gaits made with another protocol than the paper's is not testable (ours shown)."""
     rows = []
     for c in CLAIMS:
         ours, n, verdict, why = c.check(tables, ctx)
         assert verdict in VERDICTS, verdict
+        if c.gaits and ctx.protocol and verdict in (REPRODUCED, PARTLY, NOT_REPRODUCED):
+            verdict, why = NOT_TESTABLE, f"{ctx.protocol}; else {verdict}: {why}"
         rows.append(dict(key=c.key, figure=c.figure, claim=c.claim, paper=c.paper,
                          ours="—" if ours is None else ours, n=int(n), verdict=verdict, why=why))
     return pd.DataFrame(rows)

@@ -144,3 +144,13 @@ def test_other_condition_rows_are_ignored():
     assert by_key(verdicts(t)).loc["samples", "verdict"] == NOT_TESTABLE
     v = by_key(verdicts(paper_tables(), Context(figure_condition="other_cost")))
     assert v.loc["circuits", "verdict"] == NOT_TESTABLE
+
+
+def test_another_gait_protocol_makes_gait_claims_not_testable():
+    assert claims.protocol_note(dict(claims.PAPER_PROTOCOL, seed=3, retries=0)) is None
+    note = claims.protocol_note(dict(claims.PAPER_PROTOCOL, measure_from=2.0, measure_to=4.0))
+    assert "measure_from 2" in note
+    v = by_key(verdicts(paper_tables(), Context(protocol=note)))
+    assert (v.loc[["samples", "first_target", "span"], "verdict"] == REPRODUCED).all()
+    assert (v.drop(["samples", "first_target", "span"])["verdict"] == NOT_TESTABLE).all()
+    assert v.loc["circuits", "why"].startswith("not the paper's gait protocol")

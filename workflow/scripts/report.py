@@ -2,6 +2,7 @@
 paper's claim and our number), tables/claims.csv (the verdicts, reflexlib.claims) and
 manifest.json (reflexlib.provenance)."""
 import json
+from dataclasses import asdict
 from pathlib import Path
 
 import pandas as pd
@@ -91,7 +92,8 @@ run = sm.config["run"]
 NORMAL = "normal" if "normal" in run else sm.config["figure_condition"]
 HAS_DATASETS = condition(sm.config, NORMAL).modulators is None
 TABLES = {p.stem: pd.read_csv(p) for p in sorted(T.glob("*.csv")) if p.name != "claims.csv"}
-verdicts = claims.verdicts(TABLES, claims.Context(NORMAL, HAS_DATASETS, sm.config["figure_condition"]))
+verdicts = claims.verdicts(TABLES, claims.Context(NORMAL, HAS_DATASETS, sm.config["figure_condition"],
+                                                   claims.protocol_note(asdict(condition(sm.config, NORMAL).protocol))))
 verdicts.to_csv(sm.output.claims, index=False)
 counts = verdicts["verdict"].value_counts()
 s += ["## Verdicts\n",
