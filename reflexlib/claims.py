@@ -139,7 +139,7 @@ def protocol_note(protocol: Mapping) -> str | None:
     diff = {k: protocol[k] for k, v in PAPER_PROTOCOL.items() if k in protocol and float(protocol[k]) != v}
     if not diff:
         return None
-    return "not the paper's gait protocol (" + ", ".join(f"{k} {v:g}, the paper's {PAPER_PROTOCOL[k]:g}"
+    return "not the paper's gait protocol (" + ", ".join(f"{k} {v:g} vs {PAPER_PROTOCOL[k]:g}"
                                                         for k, v in diff.items()) + ")"
 
 
