@@ -150,9 +150,10 @@ def substitution_ranking(table: pd.DataFrame, *, baseline="base", v_range=None,
     """Δ|∫CoT| = |∫CoT_k − ∫CoT_base| / ∫CoT_base per substituted parameter k (Figs 11–12, §4).
 
     ``table[key]`` names the substituted parameter, ``baseline`` the unsubstituted rows. Returns
-    one row per parameter ranked by descending mean (NaN last): ``rank`` (1 = largest), ``mean``,
-    ``std``, ``n``, one column per dataset; ties keep the order of ``names`` (default: first
-    appearance in the table), so the ranking is deterministic.
+    one row per parameter ranked by descending mean: ``rank`` (1 = largest), ``mean``, ``std``,
+    ``n``, one column per dataset; ties keep the order of ``names`` (default: first appearance in
+    the table), so the ranking is deterministic. A parameter with no value (n = 0: no dataset
+    gave it a CoT curve) has no data to rank: it comes last, unranked (``rank`` is <NA>).
     """
     ints, v_range = _integrals(table, key, dataset, v_range, max_miss, n)
     _check_baseline(ints, baseline, key)
@@ -163,7 +164,9 @@ def substitution_ranking(table: pd.DataFrame, *, baseline="base", v_range=None,
     out = _summary(delta, ddof)
     order = np.argsort(-out["mean"].fillna(-np.inf).to_numpy(), kind="stable")
     out = out.iloc[order]
-    out.insert(0, "rank", np.arange(1, len(out) + 1))
+    ranked = int((out["n"] > 0).sum())          # the rows with data come first
+    out.insert(0, "rank", pd.array(list(range(1, ranked + 1)) + [pd.NA] * (len(out) - ranked),
+                                   dtype="Int64"))
     out.attrs.update(v_range=v_range, integrals=ints)
     return out
 

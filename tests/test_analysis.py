@@ -112,6 +112,11 @@ def test_substitution_identical_is_zero_and_ranking():
     r2 = an.substitution_ranking(t, v_range=(0.7, 1.6),
                                  names=["G_VAS", "theta_ref", "G_HFL", "l_off_HAM"])
     assert list(r2.index) == ["theta_ref", "l_off_HAM", "G_VAS", "G_HFL"]
+    # a parameter without data (n = 0: absent here) is not ranked, and comes last
+    r3 = an.substitution_ranking(t, v_range=(0.7, 1.6), names=["G_SOL", "G_VAS", "theta_ref"])
+    assert list(r3.index) == ["theta_ref", "G_VAS", "G_SOL"]
+    assert r3.loc["G_SOL", "n"] == 0 and pd.isna(r3.loc["G_SOL", "rank"])
+    assert list(r3["rank"].iloc[:2]) == [1, 2]
 
 
 # ---- gait cycles --------------------------------------------------------------------------------

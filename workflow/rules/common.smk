@@ -44,10 +44,12 @@ def A_values(cond):
 
 
 def get_modulator_source(cond, seed, A):
-    """A modulator's input: the given CSV of a condition with given modulators, else its dataset."""
+    """A modulator's input: the given CSV of a condition with given modulators, else its dataset.
+    A given CSV (the paper's published files, outside the checkout) is dated by its download, not
+    by what it holds: its date is not a reason to rerun (ancient); another file named is."""
     given = COND[cond].modulators
     if given:
-        return given[float(A)]
+        return ancient(given[float(A)])
     return f"{R}/{cond}/datasets/seed{seed}.parquet"
 
 

@@ -3,9 +3,22 @@
 
 import json
 
+from reflexlib.checkout import settle_checkout
+
 NB = f"{R}/notebooks"
 FIGS = f"{R}/figures"
 TABS = f"{R}/tables"
+
+# A fresh clone dates every file by its checkout: give the committed files the age of their last
+# commit, so that a committed, up-to-date run plans no job (once, before Snakemake has records
+# here, and only for the config the run was made with; reflexlib.checkout)
+settle_checkout(workflow.basedir, os.path.abspath(f"{R}/config.json"), config)
+
+
+def notebook_modulator(cond, seed, A):
+    """The modulator CSV a notebook reads: a condition's given file in place (so that a notebook
+    rerun does not copy it again, which would rerun every gait made from it), else the fitted one."""
+    return get_modulator_source(cond, seed, A) if COND[cond].modulators else get_modulator(cond, seed, A)
 
 
 rule config_snapshot:
@@ -49,7 +62,7 @@ rule nb_pwls:
     input:
         cfg=f"{R}/config.json",
         data=lambda w: [f"{R}/{FIG}/datasets/seed{seeds(FIG)[0]}.parquet"] if FIG in SEARCHED else [],
-        mods=lambda w: [f"{R}/{FIG}/modulators/seed{seeds(FIG)[0]}_A{a}.csv" for a in A_values(FIG)],
+        mods=lambda w: [notebook_modulator(FIG, seeds(FIG)[0], a) for a in A_values(FIG)],
     output:
         nb=f"{NB}/02_pwls.ipynb",
         fig5=f"{FIGS}/fig05_pwls_toy.png",
@@ -133,7 +146,7 @@ rule nb_circuits:
         cfg=f"{R}/config.json",
         gaits=lambda w: [f"{R}/{FIG}/gaits/seed{s}_{fam}.csv" for s in seeds(FIG)
                          for fam in families(FIG) if fam != "A"],
-        mods=lambda w: [get_modulator(FIG, seeds(FIG)[0], a) for a in A_values(FIG)],
+        mods=lambda w: [notebook_modulator(FIG, seeds(FIG)[0], a) for a in A_values(FIG)],
         runs=get_figure_runs()[0],
     output:
         nb=f"{NB}/05_circuits.ipynb",
