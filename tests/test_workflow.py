@@ -205,7 +205,7 @@ def test_given_modulators_skip_the_search(snakemake, tmp_path):
     assert r.returncode == 0, r.stderr
     c = job_counts(r.stdout)
     assert "chain" not in c and "dataset" not in c
-    assert c["modulator"] == 2 and c["gaits"] == 3
+    assert "modulator" not in c and c["gaits"] == 3           # the given files are read in place
 
 
 SMOKE_CHAIN = "{out}/normal/chains/seed1_up/summary.json"
@@ -251,3 +251,35 @@ def test_a_stopped_run_resumes_with_the_plain_command(snakemake, checkout, tmp_p
     assert "interrupted" in log and "resumed at target" in log
     job_log = (tmp_path / "logs" / "chain_normal_seed1_up.log").read_text()
     assert job_log.startswith(log.split("interrupted")[0])   # the job's log keeps the history
+
+
+def fresh_clone(tmp_path) -> Path:
+    """A git clone of the committed checkout, with ../shared beside it as the config expects."""
+    if not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout: nothing committed to clone")
+    pub = ROOT.parent / "shared" / "data" / "published"
+    if not (pub / "modulator_normal1_A1.csv").exists():
+        pytest.skip(f"the published modulators are not here ({pub}): the published profile needs them")
+    subprocess.run(["git", "clone", "-q", str(ROOT), str(tmp_path / "repo")], check=True)
+    (tmp_path / "shared").symlink_to(ROOT.parent / "shared")
+    return tmp_path / "repo"
+
+
+def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
+    """results/published is committed up to date: a fresh clone's dry run plans nothing
+    (reflexlib.checkout), and a real change there (a script edited) still reruns its jobs."""
+    repo = fresh_clone(tmp_path)
+
+    def dry_run():
+        r = subprocess.run(SNAKEMAKE + ["-n", "--cores", "2", "--configfile", "profiles/published.yaml"],
+                           cwd=repo, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr[-3000:]
+        return job_counts(r.stdout), r.stdout + r.stderr
+
+    counts, out = dry_run()
+    assert counts == {} and "Nothing to be done" in out, counts
+    script = repo / "workflow" / "scripts" / "transitions.py"
+    script.write_text(script.read_text() + "\n")
+    counts, out = dry_run()
+    assert counts.get("transitions") == 1 and counts.get("nb_transitions") == 1, counts
+    assert "gaits" not in counts and "figure_traces" not in counts, counts

@@ -75,7 +75,11 @@ def start_input(cond):
 
 
 def get_modulator(cond, seed, A):
-    """The modulator CSV of one dataset and A (A as in file names: format_A)."""
+    """The modulator CSV of one dataset and A (A as in file names: format_A) that gaits, figures
+    and notebooks read: the fitted one, or a condition's given file in place (its checked copy is
+    not committed, and a copy made again would rerun every job that reads it)."""
+    if COND[cond].modulators:
+        return get_modulator_source(cond, seed, A)
     return f"{R}/{cond}/modulators/seed{seed}_A{A}.csv"
 
 

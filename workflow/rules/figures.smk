@@ -1,5 +1,6 @@
 # One papermill notebook per figure group; each writes PNG+PDF figures to {R}/figures and its
-# numbers to {R}/tables. The last rule writes REPORT.md and the manifest.
+# numbers to {R}/tables. The last rule writes REPORT.md and the manifest. The figures and main
+# tables are report outputs too: `snakemake --report report.html` (captions in workflow/report/).
 
 import json
 
@@ -15,15 +16,25 @@ TABS = f"{R}/tables"
 settle_checkout(workflow.basedir, os.path.abspath(f"{R}/config.json"), config)
 
 
-def notebook_modulator(cond, seed, A):
-    """The modulator CSV a notebook reads: a condition's given file in place (so that a notebook
-    rerun does not copy it again, which would rerun every gait made from it), else the fitted one."""
-    return get_modulator_source(cond, seed, A) if COND[cond].modulators else get_modulator(cond, seed, A)
+#: the figure groups of `snakemake --report` (one notebook each)
+DATASETS, PWLS, GAITS, COT, CIRCUITS, ROBUSTNESS = (
+    "1 Datasets (Figs 6, S1)", "2 PWLS modulators (Figs 4-5)", "3 Gaits and speed control (Figs 7-9)",
+    "4 CoT against A (Fig 10)", "5 Substitution and circuits (Figs 11-17)", "6 Robustness (Fig 18)")
+
+report: "../report/workflow.rst"
+
+
+def shown(path, caption, category):
+    """A figure or table shown by `snakemake --report`, its caption in workflow/report/CAPTION.rst."""
+    return report(path, caption=f"../report/{caption}.rst", category=category)
 
 
 rule config_snapshot:
     """The validated config (with its defaults filled) that every notebook reads; a change of
-    the config reruns it, and so every notebook."""
+    the config reruns it, and so every notebook: an edited config file by its date (also in a
+    fresh clone, which has no records of params), any other change by its params."""
+    input:
+        configs=[os.path.relpath(f) for f in workflow.configfiles],
     output:
         f"{R}/config.json",
     log:
@@ -44,9 +55,9 @@ rule nb_dataset:
                         for d in ("up", "down")],
     output:
         nb=f"{NB}/01_dataset.ipynb",
-        fig6=f"{FIGS}/fig06_dataset.png",
-        s1=f"{FIGS}/figS1_convergence.png",
-        table=f"{TABS}/dataset_summary.csv",
+        fig6=shown(f"{FIGS}/fig06_dataset.png", "fig06", DATASETS),
+        s1=shown(f"{FIGS}/figS1_convergence.png", "figS1", DATASETS),
+        table=shown(f"{TABS}/dataset_summary.csv", "dataset_summary", DATASETS),
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
         inputs=get_inputs_json,
@@ -62,11 +73,12 @@ rule nb_pwls:
     input:
         cfg=f"{R}/config.json",
         data=lambda w: [f"{R}/{FIG}/datasets/seed{seeds(FIG)[0]}.parquet"] if FIG in SEARCHED else [],
-        mods=lambda w: [notebook_modulator(FIG, seeds(FIG)[0], a) for a in A_values(FIG)],
+        mods=lambda w: [get_modulator(FIG, seeds(FIG)[0], a) for a in A_values(FIG)],
     output:
         nb=f"{NB}/02_pwls.ipynb",
-        fig5=f"{FIGS}/fig05_pwls_toy.png",
-        fig4=f"{FIGS}/fig04_modulator.png",
+        fig5=shown(f"{FIGS}/fig05_pwls_toy.png", "fig05", PWLS),
+        fig4=shown(f"{FIGS}/fig04_modulator.png", "fig04", PWLS),
+        fig4all=shown(f"{FIGS}/fig04_modulator_all.png", "fig04_all", PWLS),
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
         inputs=get_inputs_json,
@@ -105,11 +117,11 @@ rule nb_gaits:
         runs=get_figure_runs()[0],
     output:
         nb=f"{NB}/03_gaits.ipynb",
-        fig7=f"{FIGS}/fig07_snapshots.png",
-        fig8=f"{FIGS}/fig08_gait_cycle.png",
-        fig9=f"{FIGS}/fig09_speed_control.png",
-        table8=f"{TABS}/fig08_correlation.csv",
-        table9=f"{TABS}/fig09_tracking.csv",
+        fig7=shown(f"{FIGS}/fig07_snapshots.png", "fig07", GAITS),
+        fig8=shown(f"{FIGS}/fig08_gait_cycle.png", "fig08", GAITS),
+        fig9=shown(f"{FIGS}/fig09_speed_control.png", "fig09", GAITS),
+        table8=shown(f"{TABS}/fig08_correlation.csv", "fig08_table", GAITS),
+        table9=shown(f"{TABS}/fig09_tracking.csv", "fig09_table", GAITS),
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
         inputs=get_inputs_json,
@@ -127,9 +139,9 @@ rule nb_cot:
         gaits=lambda w: [f"{R}/{FIG}/gaits/seed{s}_A.csv" for s in seeds(FIG)],
     output:
         nb=f"{NB}/04_cot.ipynb",
-        fig10=f"{FIGS}/fig10_cot.png",
-        table=f"{TABS}/fig10_relative_integrated_cot.csv",
-        gaits=f"{TABS}/generated_gaits.csv",
+        fig10=shown(f"{FIGS}/fig10_cot.png", "fig10", COT),
+        table=shown(f"{TABS}/fig10_relative_integrated_cot.csv", "fig10_table", COT),
+        gaits=shown(f"{TABS}/generated_gaits.csv", "generated_gaits", COT),
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
         inputs=get_inputs_json,
@@ -146,18 +158,18 @@ rule nb_circuits:
         cfg=f"{R}/config.json",
         gaits=lambda w: [f"{R}/{FIG}/gaits/seed{s}_{fam}.csv" for s in seeds(FIG)
                          for fam in families(FIG) if fam != "A"],
-        mods=lambda w: [notebook_modulator(FIG, seeds(FIG)[0], a) for a in A_values(FIG)],
+        mods=lambda w: [get_modulator(FIG, seeds(FIG)[0], a) for a in A_values(FIG)],
         runs=get_figure_runs()[0],
     output:
         nb=f"{NB}/05_circuits.ipynb",
-        fig11=f"{FIGS}/fig11_substitution.png",
-        fig14=f"{FIGS}/fig14_circuits.png",
-        fig15=f"{FIGS}/fig15_muscle_energy.png",
-        fig16=f"{FIGS}/fig16_activation.png",
-        fig17=f"{FIGS}/fig17_hfl_swing.png",
-        ranking=f"{TABS}/fig12_substitution_ranking.csv",
-        circuits=f"{TABS}/fig14_circuits.csv",
-        energy=f"{TABS}/fig15_muscle_energy.csv",
+        fig11=shown(f"{FIGS}/fig11_substitution.png", "fig11", CIRCUITS),
+        fig14=shown(f"{FIGS}/fig14_circuits.png", "fig14", CIRCUITS),
+        fig15=shown(f"{FIGS}/fig15_muscle_energy.png", "fig15", CIRCUITS),
+        fig16=shown(f"{FIGS}/fig16_activation.png", "fig16", CIRCUITS),
+        fig17=shown(f"{FIGS}/fig17_hfl_swing.png", "fig17", CIRCUITS),
+        ranking=shown(f"{TABS}/fig12_substitution_ranking.csv", "fig12_table", CIRCUITS),
+        circuits=shown(f"{TABS}/fig14_circuits.csv", "fig14_table", CIRCUITS),
+        energy=shown(f"{TABS}/fig15_muscle_energy.csv", "fig15_table", CIRCUITS),
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
         inputs=get_inputs_json,
@@ -175,8 +187,8 @@ rule nb_robustness:
         gaits=lambda w: [f"{R}/{c}/gaits/seed{s}_circuits.csv" for c in RUN for s in seeds(c)],
     output:
         nb=f"{NB}/06_robustness.ipynb",
-        fig18=f"{FIGS}/fig18_robustness.png",
-        table=f"{TABS}/fig18_robustness.csv",
+        fig18=shown(f"{FIGS}/fig18_robustness.png", "fig18", ROBUSTNESS),
+        table=shown(f"{TABS}/fig18_robustness.csv", "fig18_table", ROBUSTNESS),
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
         inputs=get_inputs_json,

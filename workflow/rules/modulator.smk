@@ -20,7 +20,7 @@ rule modulator:
 
 rule gaits:
     input:
-        lambda w: [f"{R}/{w.cond}/modulators/seed{w.seed}_A{a}.csv" for a in A_values(w.cond)],
+        lambda w: [get_modulator(w.cond, w.seed, a) for a in A_values(w.cond)],
     output:
         f"{R}/{{cond}}/gaits/seed{{seed}}_{{family}}.csv",
     log:

@@ -13,7 +13,7 @@ for _a in config["transitions"]["A"]:
 
 rule transitions:
     input:
-        f"{R}/{{cond}}/modulators/seed{{seed}}_A{{A}}.csv",
+        lambda w: get_modulator(w.cond, w.seed, w.A),
     output:
         runs=f"{R}/{{cond}}/transitions/seed{{seed}}_A{{A}}_runs.csv",
         baselines=f"{R}/{{cond}}/transitions/seed{{seed}}_A{{A}}_baselines.csv",
@@ -40,9 +40,13 @@ rule nb_transitions:
         baselines=[f"{R}/{FIG}/transitions/seed{seeds(FIG)[0]}_A{a}_baselines.csv" for a in TR_A],
     output:
         nb=f"{R}/notebooks/07_transitions.ipynb",
-        success=f"{R}/figures/transitions_success.png",
-        settling=f"{R}/figures/transitions_settling.png",
-        summary=f"{R}/tables/transitions_summary.csv",
+        # shown by `snakemake --report` (captions in workflow/report/)
+        success=report(f"{R}/figures/transitions_success.png", caption="../report/transitions_success.rst",
+                       category="7 Speed transitions (beyond the paper)"),
+        settling=report(f"{R}/figures/transitions_settling.png", caption="../report/transitions_settling.rst",
+                        category="7 Speed transitions (beyond the paper)"),
+        summary=report(f"{R}/tables/transitions_summary.csv", caption="../report/transitions_summary.rst",
+                       category="7 Speed transitions (beyond the paper)"),
         headline=f"{R}/tables/transitions_headline.csv",
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
