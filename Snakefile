@@ -5,7 +5,7 @@
 #   -> notebooks (figures, tables) -> REPORT.md
 #
 #   snakemake --cores 2                                   the paper's full study (config.yaml)
-#   snakemake --cores 2 --configfile profiles/quick.yaml  a real but small study (< 1 h)
+#   snakemake --cores 2 --configfile profiles/quick.yaml  a real but small study (17.5 min measured)
 #   snakemake --cores 2 --configfile profiles/smoke.yaml  minutes; what CI runs
 import sys
 
