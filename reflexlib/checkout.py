@@ -4,12 +4,16 @@ Snakemake reruns a job when an input, or the job's script, is newer than its out
 its records in ``.snakemake/metadata``, when params, the set of inputs or a rule's code changed).
 A clone has no records, and every file in it dates from the checkout, in checkout order:
 ``workflow/scripts/`` is written after ``results/``, so every script looks newer than the results
-it made, and a run's inputs after some of its outputs. :func:`settle_checkout` gives each committed
-file the age of the last commit that changed it, the files under ``results/`` one second more, so
-that code committed with its results is older than they are. A real change still reruns what it
-should: a file edited after the checkout keeps its new date, a script or input committed after
-the results that used it stays newer than them, and a config that differs from the run's
-``config.json`` leaves every date as it is (Snakemake cannot compare params without its records).
+it made, and a run's inputs after some of its outputs. :func:`settle_checkout` gives the files of
+the run (its ``results`` folder) the age of the run's last commit plus one second, and every other
+committed file (scripts, notebooks, config files) the age of the last commit that changed it, so
+that code committed with its results is older than they are. (A file of the run is dated by the
+run, not by itself: a notebook rerun writes again tables with the same bytes, which git does not
+commit again.) A real change still reruns what it should: a file edited after the checkout keeps
+its new date, a script, notebook or config file committed after the run stays newer than it, and
+a config that differs from the run's ``config.json`` leaves every date as it is (Snakemake cannot
+compare params without its records). The files of one run are taken as consistent with each
+other, as ``snakemake --touch`` would.
 """
 from __future__ import annotations
 
@@ -19,10 +23,6 @@ import subprocess
 from pathlib import Path
 
 __all__ = ["commit_times", "settle_checkout"]
-
-#: the committed products of runs (dated one second after their commit, see the module's doc)
-RESULTS = "results/"
-
 
 def _git(root: Path, *args: str) -> str:
     return subprocess.run(["git", "-c", "core.quotePath=off", *args], cwd=root, check=True,
@@ -45,14 +45,17 @@ def _snakemake_ran(root: Path) -> bool:
     return meta.is_dir() and any(meta.iterdir())
 
 
-def settle_checkout(root, config_json, config: dict) -> int:
-    """Date every clean committed file of the git checkout ``root`` by its last commit (those
-    under ``results/`` one second later), once per checkout: only while Snakemake has no records
-    in it and only when ``config`` (the run's validated config) equals the run's committed
-    ``config_json``. Returns the number of files dated (0: nothing to do, or not a checkout)."""
+def settle_checkout(root, results, config: dict) -> int:
+    """Date every clean committed file of the git checkout ``root``: those of the run (under
+    ``results``) by the run's last commit plus one second, the others by their own last commit;
+    only while Snakemake has no records in the checkout and only when ``config`` (the run's
+    validated config) equals the run's committed ``results/config.json``. Returns the number of
+    files dated (0: nothing to do, or not a checkout)."""
     root = Path(root).resolve()
-    cfg = Path(config_json) if Path(config_json).is_absolute() else root / config_json
-    if _snakemake_ran(root) or not cfg.is_file() or not (root / ".git").exists():
+    run = Path(os.path.relpath(Path(results).resolve(), root)).as_posix()
+    cfg = root / run / "config.json"
+    if (_snakemake_ran(root) or run.startswith("..") or not cfg.is_file()
+            or not (root / ".git").exists()):
         return 0
     try:
         if json.loads(cfg.read_text()) != json.loads(json.dumps(config)):
@@ -61,13 +64,14 @@ def settle_checkout(root, config_json, config: dict) -> int:
         dirty = {line[3:] for line in _git(root, "status", "--porcelain", "--untracked-files=no")
                  .splitlines()}
         times = commit_times(root)
+        run_time = int(_git(root, "log", "-1", "--format=%ct", "--", run).strip()) + 1
     except (OSError, subprocess.CalledProcessError, ValueError):
         return 0       # no git, or not a readable checkout: Snakemake decides by the dates it sees
     n = 0
     for path in sorted(tracked - dirty):
         f = root / path
         if path in times and f.is_file() and not f.is_symlink():
-            t = times[path] + (1 if path.startswith(RESULTS) else 0)
+            t = run_time if path.startswith(run + "/") else times[path]
             os.utime(f, (t, t))
             n += 1
     return n

@@ -13,7 +13,7 @@ TABS = f"{R}/tables"
 # A fresh clone dates every file by its checkout: give the committed files the age of their last
 # commit, so that a committed, up-to-date run plans no job (once, before Snakemake has records
 # here, and only for the config the run was made with; reflexlib.checkout)
-settle_checkout(workflow.basedir, os.path.abspath(f"{R}/config.json"), config)
+settle_checkout(workflow.basedir, R, config)
 
 
 #: the figure groups of `snakemake --report` (one notebook each)
