@@ -283,3 +283,10 @@ def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     counts, out = dry_run()
     assert counts.get("transitions") == 1 and counts.get("nb_transitions") == 1, counts
     assert "gaits" not in counts and "figure_traces" not in counts, counts
+    script.write_text(script.read_text()[:-1])
+    os.utime(script, (0, 0))                                        # as it was: older than the run
+    profile = repo / "profiles" / "published.yaml"                  # an edited config file
+    profile.write_text(profile.read_text() + "# edited\n")
+    counts, out = dry_run()
+    assert counts.get("config_snapshot") == 1 and counts.get("nb_cot") == 1, counts
+    assert "transitions" not in counts and "gaits" not in counts, counts
