@@ -107,3 +107,6 @@ def notebook_cmd(name):
             "--cwd . --log-output --no-progress-bar > {log:q} 2>&1")
 
 
+def shown(path, caption, category):
+    """A figure or table shown by `snakemake --report`, its caption in workflow/report/CAPTION.rst."""
+    return report(path, caption=f"../report/{caption}.rst", category=category)

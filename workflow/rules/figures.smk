@@ -10,9 +10,10 @@ NB = f"{R}/notebooks"
 FIGS = f"{R}/figures"
 TABS = f"{R}/tables"
 
-# A fresh clone dates every file by its checkout: give the committed files the age of their last
-# commit, so that a committed, up-to-date run plans no job (once, before Snakemake has records
-# here, and only for the config the run was made with; reflexlib.checkout)
+# A fresh clone dates every file by its checkout: give the committed files the age of their
+# commits (the run's files: the run's last commit), so that a committed, up-to-date run plans no
+# job (once, before Snakemake has records here, and only for the config the run was made with;
+# reflexlib.checkout)
 settle_checkout(workflow.basedir, R, config)
 
 
@@ -22,11 +23,6 @@ DATASETS, PWLS, GAITS, COT, CIRCUITS, ROBUSTNESS = (
     "4 CoT against A (Fig 10)", "5 Substitution and circuits (Figs 11-17)", "6 Robustness (Fig 18)")
 
 report: "../report/workflow.rst"
-
-
-def shown(path, caption, category):
-    """A figure or table shown by `snakemake --report`, its caption in workflow/report/CAPTION.rst."""
-    return report(path, caption=f"../report/{caption}.rst", category=category)
 
 
 rule config_snapshot:
