@@ -44,10 +44,12 @@ def A_values(cond):
 
 
 def get_modulator_source(cond, seed, A):
-    """A modulator's input: the given CSV of a condition with given modulators, else its dataset."""
+    """A modulator's input: the given CSV of a condition with given modulators, else its dataset.
+    A given CSV (the paper's published files, outside the checkout) is dated by its download, not
+    by what it holds: its date is not a reason to rerun (ancient); another file named is."""
     given = COND[cond].modulators
     if given:
-        return given[float(A)]
+        return ancient(given[float(A)])
     return f"{R}/{cond}/datasets/seed{seed}.parquet"
 
 
@@ -73,7 +75,11 @@ def start_input(cond):
 
 
 def get_modulator(cond, seed, A):
-    """The modulator CSV of one dataset and A (A as in file names: format_A)."""
+    """The modulator CSV of one dataset and A (A as in file names: format_A) that gaits, figures
+    and notebooks read: the fitted one, or a condition's given file in place (its checked copy is
+    not committed, and a copy made again would rerun every job that reads it)."""
+    if COND[cond].modulators:
+        return get_modulator_source(cond, seed, A)
     return f"{R}/{cond}/modulators/seed{seed}_A{A}.csv"
 
 
@@ -101,3 +107,6 @@ def notebook_cmd(name):
             "--cwd . --log-output --no-progress-bar > {log:q} 2>&1")
 
 
+def shown(path, caption, category):
+    """A figure or table shown by `snakemake --report`, its caption in workflow/report/CAPTION.rst."""
+    return report(path, caption=f"../report/{caption}.rst", category=category)
