@@ -166,6 +166,7 @@ rule nb_circuits:
         ranking=shown(f"{TABS}/fig12_substitution_ranking.csv", "fig12_table", CIRCUITS),
         circuits=shown(f"{TABS}/fig14_circuits.csv", "fig14_table", CIRCUITS),
         energy=shown(f"{TABS}/fig15_muscle_energy.csv", "fig15_table", CIRCUITS),
+        swing=shown(f"{TABS}/fig17_hfl_swing.csv", "fig17_table", CIRCUITS),
     params:
         results=lambda w, input: os.path.dirname(input.cfg),
         inputs=get_inputs_json,
