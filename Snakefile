@@ -17,6 +17,8 @@ configfile: "config.yaml"
 
 
 validate(config, "workflow/schemas/config.schema.yaml")
+# a setting of the terminal, not of the study: out of config, so that changing it reruns no job
+PROGRESS_INTERVAL = config.pop("progress_interval")
 
 
 include: "workflow/rules/common.smk"
@@ -30,3 +32,15 @@ include: "workflow/rules/figures.smk"
 rule all:
     input:
         f"{R}/REPORT.md",
+
+
+onstart:
+    start_progress(workflow.dag.jobs, PROGRESS_INTERVAL)
+
+
+onsuccess:
+    stop_progress()
+
+
+onerror:
+    stop_progress()

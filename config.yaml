@@ -11,6 +11,7 @@
 
 results: results
 workers: 2
+progress_interval: 300         # seconds between the study's progress lines on the terminal
 # Schwartz et al. (2008) supplementary spreadsheet for the human curves of Fig 8; not shipped.
 human_data: ../shared/data/schwartz2008_gait.xls
 run: [normal, short_body, double_delay, other_cost]

@@ -3,6 +3,7 @@
 # Short trials (2.5 s), 4 chain targets x 3 generations x 8 samples, degree-2 modulators, a short
 # gait protocol.
 results: results/smoke
+progress_interval: 20
 run: [normal, other_cost]
 figure_condition: normal
 conditions:

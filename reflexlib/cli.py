@@ -151,39 +151,48 @@ def _library_error(e: Exception) -> bool:
 
 
 def cmd_status(args) -> int:
-    """One line per chain folder (``<results>/<condition>/chains/*`` and one run level deeper),
-    then each chain's walking fraction per target, then the study's remaining time: all remaining
-    trials over the sum of the unfinished chains' measured rates (the chains running together, as
-    they were measured)."""
+    """Every chain of the study under RESULTS (the chains its last workflow run planned, else the
+    chain folders found: ``<results>/<condition>/chains/*`` and one run level deeper) with its
+    state, trials, rate and ETA, then its walking fraction per target; then each kind of planned
+    product present of planned; then the study in the workflow's progress line
+    (:mod:`reflexlib.progress`: the chains' ETA is all remaining trials, of started chains and
+    not, over the running chains' measured rates) and where the logs are."""
+    import time as _time
     from pathlib import Path
-    from .search import chain_status
+    from .progress import PLAN, progress_line, study_status
     root = Path(args.results)
     if not root.is_dir():
         raise ValueError(f"no results folder {root}")
-    folders = sorted(set(root.glob("*/chains/*/")) | set(root.glob("*/*/chains/*/")))
-    if not folders:
+    st = study_status(root)
+    if not st["chains"] and not st["products"]:
         print(f"no chains under {root}")
         return 0
-    remaining, rate = 0, 0.0
-    for f in folders:
-        st = chain_status(f)
-        name = str(f.relative_to(root))
-        if st["state"] == "not started":
-            print(f"{name:40s} not started")
+    now = _time.time()
+    for name, c in st["chains"].items():
+        if c["state"] == "not started":
+            planned = f": {c['trials']} trials planned" if c["trials"] else ""
+            print(f"{name:40s} not started{planned}")
             continue
-        if st["state"] != "complete" and st["trials_per_s"] == st["trials_per_s"]:
-            remaining += st["trials"] - st["trials_done"]
-            rate += st["trials_per_s"]
-        print(f"{name:40s} {st['state']:18s} {st['trials_done']:6d}/{st['trials']} trials, "
-              f"target {st['target']:.2f} gen {st['generation']}, {st['walking_samples']} walking, "
-              f"{st['trials_per_s']:.2f} trials/s, ETA {st['eta_s'] / 3600:.1f} h")
-        for t, d in st["per_target"].items():
+        conv = Path(c["folder"]) / "convergence.csv"
+        age = (f", last generation {(now - conv.stat().st_mtime) / 60:.0f} min ago"
+               if c["state"] != "complete" and conv.exists() else "")
+        print(f"{name:40s} {c['state']:18s} {c['trials_done']:6d}/{c['trials']} trials, "
+              f"target {c['target']:.2f} gen {c['generation']}, {c['walking_samples']} walking, "
+              f"{c['trials_per_s']:.2f} trials/s, ETA {c['eta_s'] / 3600:.1f} h{age}")
+        for t, d in c["per_target"].items():
             first = "-" if d["first_walker"] is None else d["first_walker"]
             print(f"    {t:.2f} m/s: {d['generations']:3d} generations, walking {d['walking_fraction']:6.1%}, "
                   f"first walker in generation {first}")
-    if rate > 0:
-        print(f"remaining: {remaining} trials; {remaining / rate / 3600:.1f} h at the chains' "
-              f"measured rates together ({rate:.2f} trials/s)")
+    for kind, p in st["products"].items():
+        under_way = (f" (the missing ones' jobs: {p['items']}/{p['items_total']} gaits)"
+                     if p["items_total"] else "")
+        print(f"{kind:40s} {p['done']}/{p['total']} present{under_way}")
+    print(f"study: {progress_line(st)}")
+    if not st["planned"]:
+        print(f"(chains found under {root}; a run of the workflow writes its plan, {root / PLAN}, "
+              "with the chains not started and the other jobs)")
+    print(f"per-chain logs: {root / 'logs'}/chain_<condition>_seed<S>_<direction>.log "
+          f"(and <chain folder>/chain.log, every run's lines)")
     return 0
 
 

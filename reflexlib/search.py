@@ -262,7 +262,8 @@ def _generation_log(target, gen, res, counted, es, draws, clipped, seconds) -> d
 def chain_status(out) -> dict:
     """Where a chain folder stands, from its files alone (no lock taken, nothing written):
     ``state`` ("not started", "running or stopped", "complete"), trials done of the total,
-    walking samples, the walking fraction per target (counted trials, as the published logs),
+    walking samples of the counted trials (the injected start mean is not counted), the walking
+    fraction per target (counted trials, as the published logs),
     simulated control steps and chain wall seconds (sums of ``convergence.csv``), trials per
     second of chain time and the chain's ETA at that rate."""
     out = Path(out)
@@ -287,6 +288,7 @@ def chain_status(out) -> dict:
                 chain=settings["chain"], seed=settings["seed"], trials_done=done, trials=total,
                 target=float(conv["target"].iloc[-1]) if len(conv) else settings["targets"][0],
                 generation=int(conv["generation"].iloc[-1]) + 1 if len(conv) else 0,
+                generations_done=len(conv), trials_counted=int(counted.sum()) if isinstance(counted, pd.Series) else done,
                 walking_samples=int(walking.sum()) if len(conv) else 0, per_target=per_target,
                 control_steps=int(conv["steps"].sum()) if "steps" in conv else None,
                 seconds=seconds, trials_per_s=rate,

@@ -101,3 +101,51 @@ def notebook_cmd(name):
             "--cwd . --log-output --no-progress-bar > {log:q} 2>&1")
 
 
+
+
+# The study's progress on the terminal (reflexlib.progress): the plan of this run, from its jobs,
+# then a line every progress_interval seconds from the Snakemake process itself (onstart: in the
+# Snakefile; never for a dry run, --report or a cluster job, which run no hooks).
+#: the kinds of product the progress line counts, by the rule that writes them
+PLAN_KINDS = {"dataset": "datasets", "modulator": "modulators", "gaits": "gait tables",
+              "transitions": "transition tables", "nb_": "notebooks", "report": "report"}
+PROGRESS = []
+
+
+def write_study_plan(jobs):
+    """Write this run's plan (reflexlib.progress.write_plan): each chain job with its planned
+    trials and the first output of every other job of PLAN_KINDS (a gait table with its log)."""
+    from reflexlib.progress import write_plan
+    chains, products = {}, {k: [] for k in PLAN_KINDS.values()}
+    for job in jobs:
+        rule, w = job.rule.name, job.wildcards
+        kind = PLAN_KINDS.get("nb_" if rule.startswith("nb_") else rule)
+        if rule == "chain":
+            folder = os.path.dirname(str(job.output[0]))
+            trials = COND[w.cond].chain_settings(int(w.seed), w.direction).trials
+            chains[os.path.relpath(folder, R)] = (folder, trials)
+        elif kind is not None:
+            out = str(job.output[0])
+            products[kind].append([out, str(job.log[0])] if rule == "gaits" else out)
+    return write_plan(R, dict(sorted(chains.items())),
+                      {k: sorted(v) for k, v in products.items() if v})
+
+
+def start_progress(jobs, interval):
+    """Plan, then report every ``interval`` s (0: no progress lines) through Snakemake's log."""
+    from snakemake.logging import logger
+    from reflexlib.progress import Reporter
+    write_study_plan(jobs)
+    if not interval:
+        return
+    logger.info(f"study progress every {interval:g} s (config progress_interval); each chain's own "
+                f"lines: {R}/logs/chain_<condition>_seed<S>_<direction>.log; "
+                f"all of it: reflexlib status {shlex.quote(R)}")
+    PROGRESS.append(Reporter(R, interval, emit=logger.info))
+    PROGRESS[-1].start()
+
+
+def stop_progress():
+    """The last progress line, and the reporter's end (the workflow ended)."""
+    while PROGRESS:
+        PROGRESS.pop().stop()

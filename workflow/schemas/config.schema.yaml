@@ -18,6 +18,14 @@ properties:
     minimum: 1
     default: 2
     description: worker processes of one heavy job (a chain, a gait sweep)
+  progress_interval:
+    type: number
+    minimum: 0
+    default: 300
+    description: >
+      seconds between the study's progress lines on the terminal (chains and trials done,
+      walking fraction, ETA, products present; reflexlib.progress); 0 prints none. Not a setting
+      of the study: changing it reruns no job
   human_data:
     type: [string, "null"]
     default: null

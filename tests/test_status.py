@@ -1,0 +1,183 @@
+"""The study's progress (issue 14): `reflexlib status` on a partly finished smoke study, the
+progress line from its files, and the workflow's terminal lines (none for a dry run)."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from reflexlib.progress import PLAN, Reporter, progress_line, study_status, write_plan
+from reflexlib.search import run_chain
+from reflexlib.study import condition
+from test_workflow import checkout, snakemake  # noqa: F401  (fixtures: a copy of the checkout)
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDY = [("normal", "up"), ("normal", "down"), ("other_cost", "up"), ("other_cost", "down")]
+
+
+class _StopAt:
+    """A progress stream that interrupts the chain (as Ctrl-C would) once ``text`` is printed."""
+
+    def __init__(self, text):
+        self.text = text
+
+    def write(self, s):
+        if self.text in s:
+            raise KeyboardInterrupt
+
+    def flush(self):
+        pass
+
+
+def _smoke_config(results):
+    from snakemake.utils import validate
+    cfg = yaml.safe_load((ROOT / "profiles" / "smoke.yaml").read_text())
+    cfg["results"] = str(results)
+    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
+    return cfg
+
+
+@pytest.fixture(scope="module")
+def partly(tmp_path_factory):
+    """The smoke study's four chains planned; normal seed 1 up finished, normal seed 1 down stopped
+    in generation 2 of its second target, other_cost not started; of its three gait tables one
+    written, one under way (its job's log), one not started."""
+    root = tmp_path_factory.mktemp("study") / "results"
+    cfg = _smoke_config(root)
+    chains = {}
+    for cond, d in STUDY:
+        s = condition(cfg, cond).chain_settings(1, d)
+        chains[f"{cond}/chains/seed1_{d}"] = (root / cond / "chains" / f"seed1_{d}", s)
+    quiet = open(os.devnull, "w")
+    run_chain(chains["normal/chains/seed1_up"][1], chains["normal/chains/seed1_up"][0], workers=1, stream=quiet)
+    down = chains["normal/chains/seed1_down"]
+    with pytest.raises(KeyboardInterrupt):
+        run_chain(down[1], down[0], workers=1, stream=_StopAt(f"target {down[1].targets[1]:.2f} gen   2/"))
+    tables = [root / "normal" / "gaits" / f"seed1_{f}.csv" for f in ("A", "substitution", "circuits")]
+    logs = [root / "logs" / f"gaits_normal_seed1_{f}.log" for f in ("A", "substitution", "circuits")]
+    tables[0].parent.mkdir(parents=True)
+    tables[0].write_text("condition,dataset\n")
+    logs[1].parent.mkdir(parents=True)
+    logs[1].write_text("20/440 gaits, 3 s\n40/440 gaits, 7 s\n")      # as rule gaits logs
+    write_plan(root, {n: (f, s.trials) for n, (f, s) in chains.items()},
+               {"datasets": [root / "normal" / "datasets" / "seed1.parquet"],
+                "gait tables": [[t, lg] for t, lg in zip(tables, logs)]})
+    return root, chains
+
+
+def _expected(chains):
+    """Trials done, counted, walking and chain seconds of each chain, from its convergence.csv."""
+    out = {}
+    for name, (folder, s) in chains.items():
+        conv = folder / "convergence.csv"
+        if not conv.exists():
+            out[name] = dict(done=0, counted=0, walking=0, seconds=0.0, trials=s.trials)
+            continue
+        c = pd.read_csv(conv)
+        counted = s.popsize - c.injected
+        out[name] = dict(done=s.popsize * len(c), counted=int(counted.sum()),
+                         walking=int((c.walking * counted).round().sum()),
+                         seconds=float(c.seconds.sum()), trials=s.trials)
+    return out
+
+
+def test_status_of_a_partly_finished_smoke_study(partly):
+    root, chains = partly
+    e = _expected(chains)
+    down = e["normal/chains/seed1_down"]
+    assert 0 < down["done"] < down["trials"] and e["normal/chains/seed1_up"]["done"] == e["normal/chains/seed1_up"]["trials"]
+    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(root)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+
+    def line(start):
+        found = [l for l in lines if l.startswith(start)]
+        assert len(found) == 1, r.stdout
+        return found[0]
+
+    assert "complete" in line("normal/chains/seed1_up ") and f"{e['normal/chains/seed1_up']['done']}/" in r.stdout
+    s_down = chains["normal/chains/seed1_down"][1]
+    assert (f"running or stopped {down['done']:6d}/{down['trials']} trials, "
+            f"target {s_down.targets[1]:.2f} gen 2") in line("normal/chains/seed1_down ")
+    for d in ("up", "down"):
+        assert line(f"other_cost/chains/seed1_{d} ").endswith(
+            f"not started: {e[f'other_cost/chains/seed1_{d}']['trials']} trials planned")
+    assert line("gait tables").endswith("1/3 present (the missing ones' jobs: 40/440 gaits)")
+    assert line("datasets").endswith("0/1 present")
+    done = sum(c["done"] for c in e.values())
+    total = sum(c["trials"] for c in e.values())
+    walking = sum(c["walking"] for c in e.values()) / sum(c["counted"] for c in e.values())
+    rate = down["done"] / down["seconds"]                 # the one chain running (just written)
+    eta = (total - done) / rate
+    study = line("study: ")
+    assert study.startswith(f"study: chains 1/4 done, 1 running: {done}/{total} trials "
+                            f"({done / total:.0%}), walking {walking:.0%}, "
+                            f"ETA {eta / 60:.0f} min at {rate:.2f} trials/s"), study
+    assert "gait tables 1/3 (+40/440 gaits under way)" in study and "datasets 0/1" in study
+    assert f"{root / 'logs'}/chain_<condition>" in line("per-chain logs")
+
+
+def test_progress_line_from_the_files_alone(partly):
+    """The summary is a function of the files and the time given: the stopped chain's rate is
+    the ETA's while it counts as running, the measured rates' 'as before' once it is old."""
+    root, chains = partly
+    plan = json.loads((root / PLAN).read_text())
+    conv = chains["normal/chains/seed1_down"][0] / "convergence.csv"
+    t = conv.stat().st_mtime
+    e = _expected(chains)
+    remaining = sum(c["trials"] - c["done"] for n, c in e.items() if n != "normal/chains/seed1_up")
+    rate = e["normal/chains/seed1_down"]["done"] / e["normal/chains/seed1_down"]["seconds"]
+    running = study_status(root, plan, now=t + 1)
+    assert running["chains_running"] == 1 and running["remaining"] == remaining
+    assert running["eta_s"] == pytest.approx(remaining / rate)
+    old = study_status(root, plan, now=t + 10 * 3600)
+    assert old["chains_running"] == 0 and old["eta_s"] == pytest.approx(remaining / rate)
+    line = progress_line(old)
+    assert line.startswith("chains 1/4 done, 0 running") and "(as measured before)" in line
+    assert progress_line(running).split(" | ")[1:] == line.split(" | ")[1:]   # products: no time
+    # without a plan: the chain folders found, the ones not started unknown
+    found = study_status(root, None, now=t + 1)
+    assert sorted(found["chains"]) == ["normal/chains/seed1_down", "normal/chains/seed1_up"]
+    assert progress_line(found).startswith("chains 1/2 done, 1 running: "
+                                           f"{e['normal/chains/seed1_up']['done'] + e['normal/chains/seed1_down']['done']}/")
+
+
+def test_reporter_prints_at_start_and_at_stop_once(partly):
+    root, _ = partly
+    lines = []
+    rep = Reporter(root, 0, emit=lines.append)
+    rep.start()
+    rep.stop()
+    rep.stop()
+    assert len(lines) == 2 and all(" study: chains 1/4 done" in l for l in lines)
+
+def test_reporter_goes_on_when_a_file_cannot_be_read(tmp_path):
+    (tmp_path / PLAN).parent.mkdir(parents=True)
+    (tmp_path / PLAN).write_text("{")
+    assert " study: unavailable (JSONDecodeError" in Reporter(tmp_path, 0).line()
+
+
+@pytest.mark.workflow
+def test_workflow_prints_progress_but_not_in_a_dry_run(snakemake, tmp_path):  # noqa: F811
+    """A dry run prints no progress line and writes no plan; a run (one smoke chain) prints one
+    at its start and one at its end, naming where the chain logs are, and plans that chain."""
+    args = [f"{tmp_path}/normal/chains/seed1_up/summary.json", "--cores", "2", "--configfile",
+            "profiles/smoke.yaml", "--config", f"results={tmp_path}", "progress_interval=3600"]
+    r = snakemake("-n", *args)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "study:" not in r.stdout + r.stderr and not (tmp_path / PLAN).exists()
+    r = snakemake(*args)
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = (r.stdout + r.stderr).splitlines()
+    study = [l for l in out if " study: " in l]
+    n = condition(_smoke_config(tmp_path), "normal").chain_settings(1, "up").trials
+    assert len(study) == 2, out
+    assert study[0].endswith(f"chains 0/1 done, 0 running: 0/{n} trials (0%), walking -")
+    assert f"chains 1/1 done, 0 running: {n}/{n} trials (100%), walking " in study[1]
+    assert study[1].endswith(", all trials done")
+    assert any(f"{tmp_path}/logs/chain_<condition>_seed<S>_<direction>.log" in l for l in out)
+    assert list(json.loads((tmp_path / PLAN).read_text())["chains"]) == ["normal/chains/seed1_up"]
