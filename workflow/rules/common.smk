@@ -118,15 +118,15 @@ def write_study_plan(jobs):
     from reflexlib.progress import write_plan
     chains, products = {}, {k: [] for k in PLAN_KINDS.values()}
     for job in jobs:
-        rule, w = job.rule.name, job.wildcards
-        kind = PLAN_KINDS.get("nb_" if rule.startswith("nb_") else rule)
-        if rule == "chain":
+        name, w = job.rule.name, job.wildcards
+        kind = PLAN_KINDS.get("nb_" if name.startswith("nb_") else name)
+        if name == "chain":
             folder = os.path.dirname(str(job.output[0]))
             trials = COND[w.cond].chain_settings(int(w.seed), w.direction).trials
             chains[os.path.relpath(folder, R)] = (folder, trials)
         elif kind is not None:
             out = str(job.output[0])
-            products[kind].append([out, str(job.log[0])] if rule == "gaits" else out)
+            products[kind].append([out, str(job.log[0])] if name == "gaits" else out)
     return write_plan(R, dict(sorted(chains.items())),
                       {k: sorted(v) for k, v in products.items() if v})
 
