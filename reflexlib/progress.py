@@ -141,6 +141,8 @@ def study_status(results, plan="read", *, now: float | None = None) -> dict:
 def _hours(seconds: float) -> str:
     if seconds != seconds:
         return "?"
+    if seconds < 60:
+        return "< 1 min"
     return f"{seconds / 60:.0f} min" if seconds < 5400 else f"{seconds / 3600:.1f} h"
 
 
@@ -175,9 +177,10 @@ class Reporter:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="study-progress", daemon=True)
 
-    def line(self) -> str:
+    def line(self, *, ended: bool = False) -> str:
+        """The line now; ``ended``: the workflow has ended, so no chain counts as running."""
         try:
-            text = progress_line(study_status(self.results))
+            text = progress_line(study_status(self.results, now=math.inf if ended else None))
         except Exception as e:      # noqa: BLE001  (the workflow must go on whatever a file holds)
             text = f"unavailable ({type(e).__name__}: {e})"
         return time.strftime("[%H:%M:%S] study: ") + text
@@ -197,4 +200,4 @@ class Reporter:
             self._stop.set()
             if self._thread.is_alive():
                 self._thread.join(timeout=5)
-            self.emit(self.line())
+            self.emit(self.line(ended=True))

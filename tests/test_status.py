@@ -112,11 +112,10 @@ def test_status_of_a_partly_finished_smoke_study(partly):
     total = sum(c["trials"] for c in e.values())
     walking = sum(c["walking"] for c in e.values()) / sum(c["counted"] for c in e.values())
     rate = down["done"] / down["seconds"]                 # the one chain running (just written)
-    eta = (total - done) / rate
-    study = line("study: ")
+    study = line("study: ")          # the ETA itself: test_progress_line_from_the_files_alone
     assert study.startswith(f"study: chains 1/4 done, 1 running: {done}/{total} trials "
-                            f"({done / total:.0%}), walking {walking:.0%}, "
-                            f"ETA {eta / 60:.0f} min at {rate:.2f} trials/s"), study
+                            f"({done / total:.0%}), walking {walking:.0%}, ETA "), study
+    assert f" at {rate:.2f} trials/s | " in study
     assert "gait tables 1/3 (+40/440 gaits under way)" in study and "datasets 0/1" in study
     assert f"{root / 'logs'}/chain_<condition>" in line("per-chain logs")
 
