@@ -101,14 +101,13 @@ def notebook_cmd(name):
             "--cwd . --log-output --no-progress-bar > {log:q} 2>&1")
 
 
-
-
 # The study's progress on the terminal (reflexlib.progress): the plan of this run, from its jobs,
 # then a line every progress_interval seconds from the Snakemake process itself (onstart: in the
 # Snakefile; never for a dry run, --report or a cluster job, which run no hooks).
 #: the kinds of product the progress line counts, by the rule that writes them
-PLAN_KINDS = {"dataset": "datasets", "modulator": "modulators", "gaits": "gait tables",
-              "transitions": "transition tables", "nb_": "notebooks", "report": "report"}
+PLAN_KINDS = {"start": "start gaits", "dataset": "datasets", "modulator": "modulators",
+              "gaits": "gait tables", "transitions": "transition tables", "nb_": "notebooks",
+              "report": "report"}
 PROGRESS = []
 
 
@@ -135,7 +134,10 @@ def start_progress(jobs, interval):
     """Plan, then report every ``interval`` s (0: no progress lines) through Snakemake's log."""
     from snakemake.logging import logger
     from reflexlib.progress import Reporter
-    write_study_plan(jobs)
+    try:
+        write_study_plan(jobs)
+    except OSError as e:            # the plan only serves the progress lines: the run goes on
+        logger.warning(f"study plan not written ({e}); the progress counts only the chains found")
     if not interval:
         return
     logger.info(f"study progress every {interval:g} s (config progress_interval); each chain's own "
