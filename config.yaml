@@ -2,12 +2,14 @@
 # Validated against workflow/schemas/config.schema.yaml (which documents every key and holds the
 # defaults); a typo or a bad value stops the run before any job starts.
 #
-# To try a new condition, add it under `conditions:` and name it in `run:`; keys left out take the
-# paper's normal values. For example a body scaled by 0.9:
+# To try a new condition, add it under the one `conditions:` key below (beside normal:, not in a
+# second `conditions:` key, which would replace them all) and name it in `run:`; keys left out take
+# the paper's normal values. For example a body scaled by 0.9, as a line under `conditions:`:
 #
-#   conditions:
 #     body90: {body: {scale: 0.9}, seeds: [1], gait_targets: [0.8, 0.9, 1.0, 1.1, 1.2]}
-#   run: [normal, body90]
+#
+# and `run: [normal, short_body, double_delay, other_cost, body90]`; or keep it in a file of its
+# own merged by `snakemake --configfile body90.yaml` (README, "Changing a condition").
 
 results: results
 workers: 2

@@ -6,7 +6,8 @@ A clone has no records, and every file in it dates from the checkout, in checkou
 ``workflow/scripts/`` is written after ``results/``, so every script looks newer than the results
 it made, and a run's inputs after some of its outputs. :func:`settle_checkout` gives the files of
 the run (its ``results`` folder) the age of the run's last commit plus one second, and every other
-committed file (scripts, notebooks, config files) the age of the last commit that changed it, so
+committed file (scripts, notebooks, config files; not the files of other runs beside it, e.g. a
+study's checkpoints) the age of the last commit that changed it, so
 that code committed with its results is older than they are. (A file of the run is dated by the
 run, not by itself: a notebook rerun writes again tables with the same bytes, which git does not
 commit again.) A real change still reruns what it should: a file edited after the checkout keeps
@@ -68,7 +69,10 @@ def settle_checkout(root, results, config: dict) -> int:
     except (OSError, subprocess.CalledProcessError, ValueError):
         return 0       # no git, or not a readable checkout: Snakemake decides by the dates it sees
     n = 0
+    others = run.split("/")[0] + "/"     # the folder of every run: other runs keep their dates
     for path in sorted(tracked - dirty):
+        if path.startswith(others) and not path.startswith(run + "/"):
+            continue
         f = root / path
         if path in times and f.is_file() and not f.is_symlink():
             t = run_time if path.startswith(run + "/") else times[path]

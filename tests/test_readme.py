@@ -56,3 +56,25 @@ def test_library_example_runs_as_written(code):
         assert "nan" not in line.lower(), line
         for claim in numbers:
             assert agrees(claim, line), f"the README says {claim}, the example printed {line!r}"
+
+
+def condition_example(readme: str) -> str:
+    """The ```yaml block of the README's section "## Changing a condition"."""
+    section = readme.split("\n## Changing a condition\n", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"^```yaml\n(.*?)^```$", section, flags=re.S | re.M)[0]
+
+
+def test_new_condition_example_adds_to_the_papers(tmp_path):
+    """The README's new condition, merged as it says (--configfile), plans its own start search
+    and chains beside the normal condition's: it adds a condition, it does not replace them."""
+    example = tmp_path / "body90.yaml"
+    example.write_text(condition_example((ROOT / "README.md").read_text()))
+    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--quiet", "rules",
+                        "--configfile", str(example), "--config", f"results={tmp_path / 'r'}"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    plan = r.stdout + r.stderr
+    jobs = dict(re.findall(r"^(\w+)\s+(\d+)$", plan, flags=re.M))
+    # 4 searched conditions of the paper (3 + 2 + 2 + 2 datasets) and body90 (1), two chains each
+    assert int(jobs["chain"]) == 2 * (3 + 2 + 2 + 2 + 1), plan
+    assert int(jobs["start"]) == 1, plan          # body90's start gait, found before its chains
