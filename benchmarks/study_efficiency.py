@@ -2,6 +2,7 @@
 steps the chains simulated, over the wall time the chains took.
 
     python benchmarks/study_efficiency.py results [--cores 2] [--repeats 5] [--json FILE]
+    python benchmarks/study_efficiency.py results --window 600 [--pause-pgid PGID]
 
 The bare cost of one control step is measured here and now (same machine, same day): the replay
 floor of ``reflexlib.bench`` (the reference trial's 4 × 5000 ``mj_step`` calls replayed open loop
@@ -10,7 +11,13 @@ from compiled code, no controller, no energy), median of ``repeats``. Then, from
 
     efficiency = Σ_chains steps × c_step / (wall × cores),   wall = the longest chain's seconds
 
-since the chains run side by side from one start, sharing ``cores``. 1.0 means every core did
+since the chains run side by side from one start, sharing ``cores``. Over a whole study that
+wall time holds every other load the machine carried (on a shared machine, most of it); the
+``--window`` mode measures the study alone, now: the control steps of the generations the chains
+finish within the next ``window`` seconds (their convergence logs read before and after) over
+``window × cores``. A generation under way at either end is counted at the end it finishes, so
+the error is about one generation's time per chain over the window. With ``--pause-pgid`` the
+step cost is measured with the study's process group stopped (SIGSTOP, then SIGCONT). 1.0 means every core did
 nothing but MuJoCo's stepping; the rest is the controller, energy, CMA-ES, process traffic,
 generation barriers and whatever else ran on the machine. Measure it with the study running
 alone; to measure the step cost without the study competing for the cores, pause it for the
@@ -21,8 +28,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import statistics
 import sys
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -54,15 +64,55 @@ def efficiency(results, c_step: float, cores: int, exclude_seconds: float = 0.0)
                 efficiency=floor / (wall * cores), chains=chains)
 
 
+def finished_steps(results) -> dict:
+    """{chain: control steps of its finished generations} from the convergence logs."""
+    return {str(c.parent.relative_to(results)): int(pd.read_csv(c)["steps"].sum())
+            for c in sorted(Path(results).glob("*/chains/*/convergence.csv"))}
+
+
+def window_efficiency(results, c_step: float, cores: int, window: float) -> dict:
+    """The study's efficiency over the next ``window`` seconds (see the module's docstring)."""
+    before, t0 = finished_steps(results), time.monotonic()
+    time.sleep(window)
+    after, wall = finished_steps(results), time.monotonic() - t0
+    steps = {k: after[k] - before.get(k, 0) for k in after}
+    floor = sum(steps.values()) * c_step
+    return dict(c_step_s=c_step, cores=cores, wall_s=wall, physics_s=floor,
+                efficiency=floor / (wall * cores), window_steps=steps)
+
+
+def paused_step_cost(pgid: int, repeats: int) -> float:
+    """:func:`control_step_cost` with the process group ``pgid`` stopped meanwhile."""
+    os.killpg(pgid, signal.SIGSTOP)
+    try:
+        return control_step_cost(repeats)
+    finally:
+        os.killpg(pgid, signal.SIGCONT)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("results")
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--exclude-seconds", type=float, default=0.0)
+    ap.add_argument("--window", type=float, help="measure the next WINDOW seconds of the study")
+    ap.add_argument("--pause-pgid", type=int, help="stop this process group while the step cost "
+                    "is measured")
     ap.add_argument("--json")
     a = ap.parse_args(argv)
-    c = control_step_cost(a.repeats)
+    c = paused_step_cost(a.pause_pgid, a.repeats) if a.pause_pgid else control_step_cost(a.repeats)
+    if a.window:
+        res = window_efficiency(a.results, c, a.cores, a.window)
+        print(f"bare control step (4 mj_step, replay floor): {c * 1e6:.1f} µs")
+        for name, n in res["window_steps"].items():
+            print(f"{name:28s} {n:11,d} control steps in the window, physics {n * c:6.0f} s")
+        print(f"physics-floor efficiency over {res['wall_s']:.0f} s: {res['efficiency']:.3f} "
+              f"({res['physics_s']:.0f} s of MuJoCo stepping over {res['wall_s']:.0f} s × {a.cores} cores)")
+        if a.json:
+            Path(a.json).write_text(json.dumps(res, indent=1))
+        return 0
+    res = efficiency(a.results, c, a.cores, a.exclude_seconds)
     res = efficiency(a.results, c, a.cores, a.exclude_seconds)
     print(f"bare control step (4 mj_step, replay floor): {c * 1e6:.1f} µs")
     for name, ch in res["chains"].items():
