@@ -148,17 +148,17 @@ def _hours(seconds: float) -> str:
 
 def progress_line(st: dict) -> str:
     """The study in one line: chains complete and running of all, trials done of the total,
-    walking fraction, the chains' ETA; then each kind of product present of planned (with the
+    walking fraction, the chains' ETA ("no chains" for a run without any); then each kind of product present of planned (with the
     items of the gait jobs under way)."""
     n = len(st["chains"])
     trials = f"{st['trials_done']}/{st['trials']}" if st["trials"] else f"{st['trials_done']}"
     share = f" ({st['trials_done'] / st['trials']:.0%})" if st["trials"] else ""
     walking = "-" if st["walking_fraction"] != st["walking_fraction"] else f"{st['walking_fraction']:.0%}"
     parts = [f"chains {st['chains_done']}/{n} done, {st['chains_running']} running: "
-             f"{trials} trials{share}, walking {walking}"]
+             f"{trials} trials{share}, walking {walking}" if n else "no chains"]
     if st["remaining"] == 0 and n:
         parts[0] += ", all trials done"
-    elif st["trials_per_s"] > 0:
+    elif st["trials_per_s"] > 0 and n:
         parts[0] += (f", ETA {_hours(st['eta_s'])} at {st['trials_per_s']:.2f} trials/s"
                      + ("" if st["rate_of"] == "running" else " (as measured before)"))
     for kind, p in st["products"].items():

@@ -180,3 +180,10 @@ def test_workflow_prints_progress_but_not_in_a_dry_run(snakemake, tmp_path):  # 
     assert study[1].endswith(", all trials done")
     assert any(f"{tmp_path}/logs/chain_<condition>_seed<S>_<direction>.log" in l for l in out)
     assert list(json.loads((tmp_path / PLAN).read_text())["chains"]) == ["normal/chains/seed1_up"]
+
+
+def test_a_run_without_chains_says_so(tmp_path):
+    """A run of given modulators (the published profile) has no chains: the line says so, with
+    no trial count or ETA of chains that do not exist."""
+    line = progress_line(study_status(tmp_path))
+    assert line.startswith("no chains") and "trials" not in line and "ETA" not in line, line
