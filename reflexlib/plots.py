@@ -50,9 +50,10 @@ def show_image(path, width: int | None = None) -> None:
         _display(Image(filename=str(path), width=width))
 
 
-def save_figure(fig, figures_dir, name: str, *, show: bool = True) -> list[Path]:
+def save_figure(fig, figures_dir, name: str, *, show: bool = True) -> None:
     """Save ``fig`` as ``{figures_dir}/{name}.png`` (150 dpi) and ``.pdf``, close it and embed
-    the PNG in the notebook. Returns the two paths."""
+    the PNG in the notebook. Returns nothing, so that a cell ending with it shows only the figure
+    (a returned path would print this machine's absolute path into the executed notebook)."""
     d = Path(figures_dir)
     d.mkdir(parents=True, exist_ok=True)
     paths = [d / f"{name}.png", d / f"{name}.pdf"]
@@ -61,12 +62,11 @@ def save_figure(fig, figures_dir, name: str, *, show: bool = True) -> list[Path]
     plt.close(fig)
     if show:
         show_image(paths[0])
-    return paths
 
 
-def save_image_figure(img, figures_dir, name: str, *, show: bool = True) -> list[Path]:
+def save_image_figure(img, figures_dir, name: str, *, show: bool = True) -> None:
     """An RGB image (e.g. rendered snapshots) as ``{name}.png`` at its own pixels and a
-    ``{name}.pdf`` holding it."""
+    ``{name}.pdf`` holding it (nothing returned, as for :func:`save_figure`)."""
     from PIL import Image
     d = Path(figures_dir)
     d.mkdir(parents=True, exist_ok=True)
@@ -82,19 +82,18 @@ def save_image_figure(img, figures_dir, name: str, *, show: bool = True) -> list
     plt.close(fig)
     if show:
         show_image(png)
-    return [png, pdf]
 
 
 def write_table(df: pd.DataFrame, tables_dir, name: str, *, show: bool = True,
-                index: bool = False) -> Path:
-    """``df`` as ``{tables_dir}/{name}`` (CSV, name with suffix), shown in the notebook."""
+                index: bool = False) -> None:
+    """``df`` as ``{tables_dir}/{name}`` (CSV, name with suffix), shown in the notebook (nothing
+    returned, as for :func:`save_figure`)."""
     d = Path(tables_dir)
     d.mkdir(parents=True, exist_ok=True)
     p = d / name
     df.to_csv(p, index=index)
     if show:
         _display(df)
-    return p
 
 
 def placeholder(ax, text: str, *, fontsize: float = 10) -> None:

@@ -76,3 +76,27 @@ def test_a_notebook_runs_from_another_directory(checkout, tmp_path, where):
     assert (checkout / RUN / "figures" / "fig18_robustness.png").is_file()
     table = "tables/fig18_robustness.csv"
     pd.testing.assert_frame_equal(pd.read_csv(checkout / RUN / table), pd.read_csv(ROOT / RUN / table))
+    shown = _outputs(out)
+    assert str(checkout) not in shown and str(tmp_path) not in shown, "a machine path in the outputs"
+
+
+def _outputs(notebook: Path) -> str:
+    """The text of every output of an executed notebook (not its sources or parameters)."""
+    cells = json.loads(notebook.read_text())["cells"]
+    return json.dumps([c.get("outputs", []) for c in cells if c["cell_type"] == "code"])
+
+
+COMMITTED = sorted(
+    p.relative_to(ROOT).as_posix() for p in ROOT.glob("results/**/notebooks/*.ipynb")
+    if subprocess.run(["git", "ls-files", "--error-unmatch", p], cwd=ROOT, capture_output=True).returncode == 0)
+
+
+@pytest.mark.parametrize("notebook", COMMITTED or ["(none committed)"])
+def test_committed_notebooks_show_no_machine_path(notebook):
+    """An executed notebook in git is read on other machines: its outputs name files relative to
+    the repository, never by the absolute path of the machine that ran it."""
+    if notebook == "(none committed)":
+        pytest.skip("no executed notebook is committed")
+    shown = _outputs(ROOT / notebook)
+    assert str(ROOT) not in shown
+    assert "PosixPath('/" not in shown, "an absolute path object shown as a cell's result"
