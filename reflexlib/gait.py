@@ -254,6 +254,17 @@ def _check_speed(v, what="v_tar") -> float:
     return P.check_number(v, what, 0, strict=True, unit=" m/s")
 
 
+def _warn_outside_span(caller: str, modulator, speeds) -> None:
+    """Warn (:class:`reflexlib.pwls.SpanWarning`, from the caller's caller) for each speed of
+    ``speeds`` (m/s, each once) outside the span of ``modulator``'s data; nothing when the span
+    is unknown."""
+    span = getattr(modulator, "speed_range", None)
+    for v in sorted(set(map(float, speeds))):
+        note = outside_span(span, v)
+        if note:
+            warnings.warn(f"{caller}: {note}", SpanWarning, stacklevel=3)
+
+
 def generated_gait(modulator, v_tar: float, *, setup: Setup | None = None,
                    protocol: GaitProtocol | None = None, trace: bool = False,
                    reference=None) -> GaitResult:
@@ -265,14 +276,14 @@ def generated_gait(modulator, v_tar: float, *, setup: Setup | None = None,
     setup's reference gait. With ``trace=True`` the result holds the per-step trace.
 
     A ``v_tar`` outside the speed span of the modulator's data (its ``speed_range``, when known)
-    warns (:class:`reflexlib.pwls.SpanWarning`): P(v) extrapolates there. The gait is run the same.
+    warns (:class:`reflexlib.pwls.SpanWarning`): P(v) extrapolates there. The gait is run the same
+    (so do :func:`speed_control`, for the schedule's lowest and highest command, and
+    :func:`gait_sweep`, once per span for each target outside it).
     """
     setup = Setup() if setup is None else setup
     protocol = GaitProtocol() if protocol is None else protocol
     v = _check_speed(v_tar)
-    note = outside_span(getattr(modulator, "speed_range", None), v)
-    if note:
-        warnings.warn(f"generated_gait: {note}", SpanWarning, stacklevel=2)
+    _warn_outside_span("generated_gait", modulator, [v])
     rows = protocol.max_steps + 2 if trace else 0
     first = None
     for attempt in range(protocol.retries + 1):
@@ -361,6 +372,7 @@ def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, 
     cmd = schedule.samples() if isinstance(schedule, Schedule) else np.asarray(schedule, float)
     if cmd.ndim != 1 or len(cmd) == 0:
         raise ValueError("schedule must give at least one commanded speed")
+    _warn_outside_span("speed_control", modulator, [cmd.min(), cmd.max()])   # the extremes
     # enough steps to walk to switch_x at a slow pace, then the whole schedule
     steps_to_switch = int(protocol.switch_x / (0.3 * CONTROL_DT))
     prot = replace(protocol, measure_to=math.inf, max_steps=steps_to_switch + len(cmd))
@@ -446,6 +458,9 @@ def gait_sweep(modulators: dict, targets, *, setup: Setup | None = None,
     setup = Setup() if setup is None else setup
     protocol = GaitProtocol() if protocol is None else protocol
     targets = [_check_speed(v) for v in targets]
+    spans = {getattr(m, "speed_range", None): m for m in modulators.values()}
+    for mod in spans.values():                    # once per span, not per variant of one fit
+        _warn_outside_span("gait_sweep", mod, targets)
     cache = Path(cache_dir) if cache_dir is not None else None
     if cache is not None:
         cache.mkdir(parents=True, exist_ok=True)

@@ -360,3 +360,24 @@ def test_generated_gait_warns_outside_the_span():
         generated_gait(mod, 1.25, protocol=short)
         mod.speed_range = None
         generated_gait(mod, 1.0, protocol=short)
+
+
+def test_speed_control_and_gait_sweep_warn_outside_the_span():
+    """speed_control warns for a schedule's extreme commands outside the span, gait_sweep once per
+    span for each target outside it (here, as errors, before anything is simulated); within the
+    span neither warns (a 1-step switch and 5-step gaits)."""
+    from reflexlib.gait import GaitProtocol, gait_sweep, speed_control
+    mod = Modulator.read_csv(QUICK / "normal" / "modulators" / "seed1_A1.csv")
+    short = GaitProtocol(retries=0, max_steps=5, switch_x=1e-4, measure_from=1e-4, measure_to=1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SpanWarning)
+        with pytest.raises(SpanWarning, match=r"speed_control: target 1\.4 m/s .* 1\.125-1\.367"):
+            speed_control(mod, [1.2, 1.4], protocol=short)
+        with pytest.raises(SpanWarning, match=r"gait_sweep: target 1\.1 m/s"):
+            gait_sweep({"a": mod, "b": mod.replace(["G_HFL"], mod)}, [1.2, 1.1], protocol=short)
+        speed_control(mod, [1.2, 1.3], protocol=short)
+        gait_sweep({"a": mod}, [1.2], protocol=short)
+    with pytest.warns(SpanWarning) as seen:
+        gait_sweep({"a": mod, "b": mod.replace(["G_HFL"], mod)}, [1.0, 1.2, 1.5], protocol=short)
+    assert [str(w.message).split(" m/s")[0] for w in seen] == ["gait_sweep: target 1",
+                                                               "gait_sweep: target 1.5"]
