@@ -206,7 +206,7 @@ def cmd_status(args) -> int:
     not, over the running chains' measured rates) and where the logs are."""
     import time as _time
     from pathlib import Path
-    from .progress import PLAN, progress_line, study_status
+    from .progress import PLAN, items_eta, progress_line, study_status
     root = Path(args.results)
     if not root.is_dir():
         raise ValueError(f"no results folder {root}")
@@ -231,7 +231,7 @@ def cmd_status(args) -> int:
             print(f"    {t:.2f} m/s: {d['generations']:3d} generations, walking {d['walking_fraction']:6.1%}, "
                   f"first walker in generation {first}")
     for kind, p in st["products"].items():
-        under_way = (f" (the missing ones' jobs: {p['items']}/{p['items_total']} gaits)"
+        under_way = (f" (the missing ones' jobs: {p['items']}/{p['items_total']} gaits{items_eta(p)})"
                      if p["items_total"] else "")
         print(f"{kind:40s} {p['done']}/{p['total']} present{under_way}")
     print(f"study: {progress_line(st)}")

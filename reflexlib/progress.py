@@ -23,14 +23,14 @@ from pathlib import Path
 from .search import chain_status
 from .storage import write_atomic
 
-__all__ = ["PLAN", "write_plan", "read_plan", "study_status", "progress_line", "Reporter"]
+__all__ = ["PLAN", "write_plan", "read_plan", "study_status", "progress_line", "items_eta", "Reporter"]
 
 #: The plan's file, relative to the results folder.
 PLAN = "logs/study_plan.json"
 #: A chain counts as running when its convergence log changed within this many seconds, or
 #: within 5 of its mean generation times if longer.
 RUNNING_WINDOW = 600.0
-_GAITS_DONE = re.compile(r"^(\d+)/(\d+) gaits", re.M)
+_GAITS_DONE = re.compile(r"^(\d+)/(\d+) gaits(?:, (\d+) s)?", re.M)
 
 
 def write_plan(results, chains: dict, products: dict) -> Path:
@@ -64,11 +64,18 @@ def _chain_folders(root: Path) -> list:
 
 
 def _items_done(log: Path):
-    """(done, total) from a gait job's log, or None."""
+    """(done, total, seconds left) from a gait job's log ("done/total gaits, t s" lines), or None;
+    the seconds left are the gaits to do at the rate since the log's first line (the gaits found
+    in the cache come first), NaN until two lines tell a rate."""
     if not log.exists():
         return None
     found = _GAITS_DONE.findall(log.read_text(errors="replace"))
-    return tuple(map(int, found[-1])) if found else None
+    if not found:
+        return None
+    (d0, _, t0), (d, n, t) = found[0], found[-1]
+    d0, d, n = int(d0), int(d), int(n)
+    rate = (d - d0) / (float(t) - float(t0)) if t0 and t and float(t) > float(t0) else 0.0
+    return d, n, (n - d) / rate if rate > 0 else math.nan
 
 
 def study_status(results, plan="read", *, now: float | None = None) -> dict:
@@ -83,7 +90,8 @@ def study_status(results, plan="read", *, now: float | None = None) -> dict:
     chain (started or not) over the sum of the running chains' measured rates (trials per second
     of their own generations, measured while they ran together), or, when none runs, over the
     unfinished started chains' rates (the time left if they run again as they did). Products:
-    files present of planned, and for a missing gait table the items its job's log counts.
+    files present of planned, and for a missing gait table the items its job's log counts and
+    the seconds its job needs for the rest at its rate so far (summed over the jobs under way).
     """
     root = Path(results)
     plan = read_plan(root) if plan == "read" else plan
@@ -117,7 +125,7 @@ def study_status(results, plan="read", *, now: float | None = None) -> dict:
     rate = running_rate if running_rate > 0 else stopped_rate
     products = {}
     for kind, files in (plan or {}).get("products", {}).items():
-        done, items, items_total = 0, 0, 0
+        done, items, items_total, items_eta_s = 0, 0, 0, 0.0
         for f in files:
             path, log = (f[0], f[1]) if isinstance(f, list) else (f, None)
             if (root / path).exists():
@@ -125,7 +133,9 @@ def study_status(results, plan="read", *, now: float | None = None) -> dict:
             elif log is not None and (d := _items_done(root / log)) is not None:
                 items += d[0]
                 items_total += d[1]
-        products[kind] = dict(done=done, total=len(files), items=items, items_total=items_total)
+                items_eta_s += d[2]       # the jobs under way, as if one after the other
+        products[kind] = dict(done=done, total=len(files), items=items, items_total=items_total,
+                              items_eta_s=items_eta_s)
     known = all(st["trials"] is not None for st in chains.values())
     return dict(results=str(root), planned=plan is not None, chains=chains, products=products,
                 chains_done=sum(st["state"] == "complete" for st in chains.values()),
@@ -146,10 +156,16 @@ def _hours(seconds: float) -> str:
     return f"{seconds / 60:.0f} min" if seconds < 5400 else f"{seconds / 3600:.1f} h"
 
 
+def items_eta(p: dict) -> str:
+    """", ETA …" of the gait jobs under way, when their logs tell a rate."""
+    eta = p.get("items_eta_s", math.nan)
+    return f", ETA {_hours(eta)}" if eta == eta and p["items"] < p["items_total"] else ""
+
+
 def progress_line(st: dict) -> str:
     """The study in one line: chains complete and running of all, trials done of the total,
-    walking fraction, the chains' ETA ("no chains" for a run without any); then each kind of product present of planned (with the
-    items of the gait jobs under way)."""
+    walking fraction, the chains' ETA ("no chains" for a run without any); then each kind of
+    product present of planned (with the items of the gait jobs under way and their ETA)."""
     n = len(st["chains"])
     trials = f"{st['trials_done']}/{st['trials']}" if st["trials"] else f"{st['trials_done']}"
     share = f" ({st['trials_done'] / st['trials']:.0%})" if st["trials"] else ""
@@ -162,7 +178,8 @@ def progress_line(st: dict) -> str:
         parts[0] += (f", ETA {_hours(st['eta_s'])} at {st['trials_per_s']:.2f} trials/s"
                      + ("" if st["rate_of"] == "running" else " (as measured before)"))
     for kind, p in st["products"].items():
-        under_way = f" (+{p['items']}/{p['items_total']} gaits under way)" if p["items_total"] else ""
+        under_way = (f" (+{p['items']}/{p['items_total']} gaits under way{items_eta(p)})"
+                     if p["items_total"] else "")
         parts.append(f"{kind} {p['done']}/{p['total']}{under_way}")
     return " | ".join(parts)
 

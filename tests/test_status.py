@@ -1,5 +1,6 @@
 """The study's progress (issue 14): `reflexlib status` on a partly finished smoke study, the
 progress line from its files, and the workflow's terminal lines (none for a dry run)."""
+import math
 import json
 import os
 import subprocess
@@ -106,7 +107,8 @@ def test_status_of_a_partly_finished_smoke_study(partly):
     for d in ("up", "down"):
         assert line(f"other_cost/chains/seed1_{d} ").endswith(
             f"not started: {e[f'other_cost/chains/seed1_{d}']['trials']} trials planned")
-    assert line("gait tables").endswith("1/3 present (the missing ones' jobs: 40/440 gaits)")
+    # its log: 20 gaits at 3 s, 40 at 7 s: 5 gaits/s, so 400 left take 80 s
+    assert line("gait tables").endswith("1/3 present (the missing ones' jobs: 40/440 gaits, ETA 1 min)")
     assert line("datasets").endswith("0/1 present")
     done = sum(c["done"] for c in e.values())
     total = sum(c["trials"] for c in e.values())
@@ -116,7 +118,7 @@ def test_status_of_a_partly_finished_smoke_study(partly):
     assert study.startswith(f"study: chains 1/4 done, 1 running: {done}/{total} trials "
                             f"({done / total:.0%}), walking {walking:.0%}, ETA "), study
     assert f" at {rate:.2f} trials/s | " in study
-    assert "gait tables 1/3 (+40/440 gaits under way)" in study and "datasets 0/1" in study
+    assert "gait tables 1/3 (+40/440 gaits under way, ETA 1 min)" in study and "datasets 0/1" in study
     assert f"{root / 'logs'}/chain_<condition>" in line("per-chain logs")
 
 
@@ -187,3 +189,21 @@ def test_a_run_without_chains_says_so(tmp_path):
     no trial count or ETA of chains that do not exist."""
     line = progress_line(study_status(tmp_path))
     assert line.startswith("no chains") and "trials" not in line and "ETA" not in line, line
+
+
+def test_gait_job_eta_from_its_log(tmp_path):
+    """A gait job's ETA is its gaits left at the rate since its log's first line (cached gaits
+    come first, at 0 s); one line, or lines without seconds, tell no rate, and a finished job
+    has no ETA."""
+    from reflexlib.progress import _items_done, items_eta
+    log = tmp_path / "gaits.log"
+    log.write_text("100/400 gaits, 0 s\n120/400 gaits, 10 s\n140/400 gaits, 20 s\n")
+    assert _items_done(log) == (140, 400, 130.0)             # 2 gaits/s, 260 left
+    assert items_eta(dict(items=140, items_total=400, items_eta_s=130.0)) == ", ETA 2 min"
+    log.write_text("100/400 gaits, 0 s\n")
+    assert _items_done(log)[:2] == (100, 400) and math.isnan(_items_done(log)[2])
+    log.write_text("20/440 gaits\n40/440 gaits\n")
+    assert _items_done(log)[:2] == (40, 440) and math.isnan(_items_done(log)[2])
+    assert items_eta(dict(items=40, items_total=440, items_eta_s=math.nan)) == ""
+    assert items_eta(dict(items=440, items_total=440, items_eta_s=0.0)) == ""
+    assert _items_done(tmp_path / "absent.log") is None
