@@ -1,7 +1,7 @@
 """The study's progress (issue 14): `reflexlib status` on a partly finished smoke study, the
 progress line from its files, and the workflow's terminal lines (none for a dry run)."""
-import math
 import json
+import math
 import os
 import subprocess
 import sys
