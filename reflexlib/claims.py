@@ -261,6 +261,19 @@ def _gaits(tables, ctx):
     return gg.assign(steady=gg["steady"].astype(bool)), None
 
 
+def _steady_gaits(tables, ctx):
+    """The generated gaits and their steady subset, as ((gaits, steady), None), or (None, the
+    claim's row) when there is no table or no steady gait. Both are returned because a claim's
+    targets are judged on every gait (:func:`_paper_targets`), its numbers on the steady ones."""
+    gg, out = _gaits(tables, ctx)
+    if gg is None:
+        return None, out
+    st = gg[gg.steady]
+    if not len(st):
+        return None, ("no steady gait", 0, NOT_TESTABLE, "n = 0: no steady gait")
+    return (gg, st), None
+
+
 def _paper_targets(gg) -> str | None:
     """Why the gaits' targets are not the paper's, or None when they are."""
     t = sorted(set(np.round(gg["target"].astype(float), 6)))
@@ -288,12 +301,10 @@ def check_steady(tables, ctx):
 
 
 def check_speed_error(tables, ctx):
-    gg, out = _gaits(tables, ctx)
-    if gg is None:
+    got, out = _steady_gaits(tables, ctx)
+    if got is None:
         return out
-    st = gg[gg.steady]
-    if not len(st):
-        return "no steady gait", 0, NOT_TESTABLE, "n = 0: no steady gait"
+    _, st = got
     err = (st["speed"] - st["target"]).abs()
     ours = f"speed error median {err.median():.3f}, max {err.max():.3f} m/s"
     n = st["dataset"].nunique()
@@ -305,12 +316,10 @@ def check_speed_error(tables, ctx):
 
 
 def check_cot_range(tables, ctx):
-    gg, out = _gaits(tables, ctx)
-    if gg is None:
+    got, out = _steady_gaits(tables, ctx)
+    if got is None:
         return out
-    st = gg[gg.steady]
-    if not len(st):
-        return "no steady gait", 0, NOT_TESTABLE, "n = 0: no steady gait"
+    gg, st = got
     lo, hi = float(st["cot"].min()), float(st["cot"].max())
     ours, n = f"CoT {lo:.3f}–{hi:.3f}", st["dataset"].nunique()
     why = _paper_targets(gg)
