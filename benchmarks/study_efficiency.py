@@ -3,6 +3,12 @@ steps the chains simulated, over the wall time the chains took.
 
     python benchmarks/study_efficiency.py results [--cores 2] [--repeats 5] [--json FILE]
     python benchmarks/study_efficiency.py results --window 600 [--pause-pgid PGID]
+    python benchmarks/study_efficiency.py results --json results/benchmarks/study_efficiency.json
+
+The JSON (the committed measurement the dataset tables of notebook 01 read, reflexlib.datasets)
+holds the step cost ``c_step_s``, ``cores``, the wall and efficiency, each chain's generations,
+steps and seconds (``window_steps`` in the window mode), and ``measured``: date (UTC), host, CPU,
+core count, Python and MuJoCo versions.
 
 The bare cost of one control step is measured here and now (same machine, same day): the replay
 floor of ``reflexlib.bench`` (the reference trial's 4 × 5000 ``mj_step`` calls replayed open loop
@@ -27,8 +33,10 @@ progress then counts the pause, which ``--exclude-seconds`` can subtract).
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import os
+import platform
 import signal
 import statistics
 import sys
@@ -38,6 +46,7 @@ from pathlib import Path
 import pandas as pd
 
 from reflexlib.bench import _walking_state, recorded_controls, replay_floor
+from reflexlib.datasets import physics_floor_efficiency
 
 
 def control_step_cost(repeats: int = 5) -> float:
@@ -48,7 +57,20 @@ def control_step_cost(repeats: int = 5) -> float:
     return statistics.median(replay_floor(w, controls) for _ in range(repeats)) / len(controls)
 
 
+def machine() -> dict:
+    """Where and when the step cost was measured: date (UTC), host, CPU, core count, versions."""
+    import mujoco
+    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                if line.startswith("model name")), platform.processor()) if Path("/proc/cpuinfo").exists() \
+        else platform.processor()
+    return dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+                host=platform.node(), platform=platform.platform(), cpu=cpu, cpu_count=os.cpu_count(),
+                python=platform.python_version(), mujoco=mujoco.__version__)
+
+
 def efficiency(results, c_step: float, cores: int, exclude_seconds: float = 0.0) -> dict:
+    """The study's efficiency over its whole wall, with each chain's generations, control steps
+    and seconds (see the module's docstring)."""
     chains = {}
     for conv in sorted(Path(results).glob("*/chains/*/convergence.csv")):
         df = pd.read_csv(conv)
@@ -61,7 +83,8 @@ def efficiency(results, c_step: float, cores: int, exclude_seconds: float = 0.0)
     for c in chains.values():
         c["physics_s"] = c["steps"] * c_step
     return dict(c_step_s=c_step, cores=cores, wall_s=wall, physics_s=floor,
-                efficiency=floor / (wall * cores), chains=chains)
+                efficiency=physics_floor_efficiency(sum(c["steps"] for c in chains.values()), c_step,
+                                                    wall, cores), chains=chains)
 
 
 def finished_steps(results) -> dict:
@@ -76,9 +99,9 @@ def window_efficiency(results, c_step: float, cores: int, window: float) -> dict
     time.sleep(window)
     after, wall = finished_steps(results), time.monotonic() - t0
     steps = {k: after[k] - before.get(k, 0) for k in after}
-    floor = sum(steps.values()) * c_step
-    return dict(c_step_s=c_step, cores=cores, wall_s=wall, physics_s=floor,
-                efficiency=floor / (wall * cores), window_steps=steps)
+    return dict(c_step_s=c_step, cores=cores, wall_s=wall, physics_s=sum(steps.values()) * c_step,
+                efficiency=physics_floor_efficiency(sum(steps.values()), c_step, wall, cores),
+                window_steps=steps)
 
 
 def paused_step_cost(pgid: int, repeats: int) -> float:
@@ -99,9 +122,11 @@ def main(argv=None) -> int:
     ap.add_argument("--window", type=float, help="measure the next WINDOW seconds of the study")
     ap.add_argument("--pause-pgid", type=int, help="stop this process group while the step cost "
                     "is measured")
-    ap.add_argument("--json")
+    ap.add_argument("--json", help="write the measurement here (the dataset tables read "
+                    "<results>/benchmarks/study_efficiency.json)")
     a = ap.parse_args(argv)
     c = paused_step_cost(a.pause_pgid, a.repeats) if a.pause_pgid else control_step_cost(a.repeats)
+    meta = dict(measured=machine(), repeats=a.repeats, paused=a.pause_pgid is not None)
     if a.window:
         res = window_efficiency(a.results, c, a.cores, a.window)
         print(f"bare control step (4 mj_step, replay floor): {c * 1e6:.1f} µs")
@@ -109,10 +134,8 @@ def main(argv=None) -> int:
             print(f"{name:28s} {n:11,d} control steps in the window, physics {n * c:6.0f} s")
         print(f"physics-floor efficiency over {res['wall_s']:.0f} s: {res['efficiency']:.3f} "
               f"({res['physics_s']:.0f} s of MuJoCo stepping over {res['wall_s']:.0f} s × {a.cores} cores)")
-        if a.json:
-            Path(a.json).write_text(json.dumps(res, indent=1))
+        write_json(a.json, dict(res, mode="window", **meta))
         return 0
-    res = efficiency(a.results, c, a.cores, a.exclude_seconds)
     res = efficiency(a.results, c, a.cores, a.exclude_seconds)
     print(f"bare control step (4 mj_step, replay floor): {c * 1e6:.1f} µs")
     for name, ch in res["chains"].items():
@@ -120,9 +143,14 @@ def main(argv=None) -> int:
               f"physics {ch['physics_s']:8.0f} s of {ch['seconds']:8.0f} s chain wall")
     print(f"physics-floor efficiency: {res['efficiency']:.3f} "
           f"({res['physics_s']:.0f} s of MuJoCo stepping over {res['wall_s']:.0f} s × {a.cores} cores)")
-    if a.json:
-        Path(a.json).write_text(json.dumps(res, indent=1))
+    write_json(a.json, dict(res, mode="whole", exclude_seconds=a.exclude_seconds, **meta))
     return 0
+
+
+def write_json(path, res: dict) -> None:
+    if path:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(json.dumps(res, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -42,6 +42,16 @@ PAPER_SPEED_MIN = (0.565, 0.580, 0.563)
 PAPER_SPEED_MAX = (1.691, 1.634, 1.615)
 PAPER_FIRST_TARGET = {"up": (1.3, (0.393, 0.429, 0.407)), "down": (1.2, (0.426, 0.373))}
 """Walking fraction of each chain's first target in the published logs (protocol.md §1)."""
+PAPER_PER_TARGET = {
+    ("down", 1.2): (0.426, 1.188), ("down", 1.1): (0.411, 1.099), ("down", 1.0): (0.437, 0.988),
+    ("down", 0.9): (0.386, 0.923), ("down", 0.8): (0.383, 0.888), ("down", 0.7): (0.365, 0.808),
+    ("down", 0.6): (0.447, 0.733), ("down", 0.5): (0.338, 0.684), ("down", 0.4): (0.312, 0.648),
+    ("up", 1.3): (0.393, 1.231), ("up", 1.4): (0.662, 1.291), ("up", 1.5): (0.754, 1.359),
+    ("up", 1.6): (0.801, 1.424), ("up", 1.7): (0.755, 1.476), ("up", 1.8): (0.634, 1.501),
+    ("up", 1.9): (0.577, 1.548), ("up", 2.0): (0.472, 1.602),
+}
+"""Normal dataset 1, per chain target: (walking fraction, speed median of its walking samples),
+from the published logs (published_numbers.md, "Normal 1 per target"; up 2.0 ran 272 generations)."""
 PAPER_TARGETS = (0.75, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6)
 PAPER_COT = (0.44, 0.57)
 PAPER_REL_A = {10.0: (0.99685, 0.00180), 100.0: (0.99493, 0.00162), 1e4: (0.99283, 0.00243),
@@ -70,6 +80,12 @@ FRACTION_TOL = 0.05
 """First-target walking fraction: the mean over chains within 5 percentage points of the
 published range 37.3–42.9% (the published chains differ by 5.6 points); within 10 points is
 *partly* (the issue's early gate stops below 30%)."""
+TARGET_FRACTION_TOL = 0.10
+"""Walking fraction per target: our mean over datasets within 10 percentage points of normal 1's
+at every target (:data:`PAPER_PER_TARGET`); within it at half the targets or more is *partly*.
+The published list is one dataset's, whose first-target fraction alone differs by up to 5.6
+points from the other datasets' (:data:`FRACTION_TOL`), and successive published targets differ by
+up to 27 points (up 1.3 → 1.4): 10 points, twice FRACTION_TOL, fixed before our per-target numbers."""
 SPAN_TOL = 0.05
 """Speed span: the mean slowest and fastest sample within 0.05 m/s of the published means (the
 published datasets differ by up to 0.076 m/s at the fast end; 0.05 m/s is also the paper's
@@ -236,6 +252,46 @@ def check_first_target(tables, ctx):
     if lo - 2 * FRACTION_TOL <= m <= hi + 2 * FRACTION_TOL:
         return ours, n, PARTLY, f"mean within {2 * FRACTION_TOL:.0%} points, not {FRACTION_TOL:.0%}"
     return ours, n, NOT_REPRODUCED, f"mean more than {2 * FRACTION_TOL:.0%} points outside {lo:.1%}–{hi:.1%}"
+
+
+def check_per_target(tables, ctx):
+    """Our walking fraction per chain target (mean ± std over the datasets that logged the chain)
+    against normal 1's (:data:`PAPER_PER_TARGET`); not testable until every such dataset has
+    finished every published target (:data:`PAPER_GENERATIONS` generations)."""
+    if not ctx.has_datasets:
+        return ("—", 0) + _datasets(tables, ctx)[1]
+    wt = _table(tables, "dataset_walking_by_target", ctx.condition)
+    if wt is None:
+        return _missing("dataset_walking_by_target", ctx.condition)
+    wt = wt.assign(key=list(zip(wt["chain"], np.round(wt["target"].astype(float), 3))))
+    done = wt[wt["generations"] >= PAPER_GENERATIONS]
+    diffs, unfinished = {}, []
+    for key, (published, _) in PAPER_PER_TARGET.items():
+        logged = wt.loc[wt["chain"] == key[0], "dataset"].unique()
+        got = done[done["key"] == key].set_index("dataset")["walking_fraction"].astype(float)
+        if not len(logged) or not set(logged) <= set(got.index):
+            unfinished.append(f"{key[0]} {key[1]:g}")
+        if len(got):
+            diffs[key] = (mean_std(got), published)
+    if not diffs:
+        return "—", 0, NOT_TESTABLE, f"no target finished ({PAPER_GENERATIONS} generations)"
+    d = {k: m[0] - p for k, (m, p) in diffs.items()}
+    worst = max(d, key=lambda k: abs(d[k]))
+    (m, sd, _), p = diffs[worst]
+    ours = (f"{len(diffs)} targets: |ours − published| median {100 * np.median(np.abs(list(d.values()))):.1f}, "
+            f"max {100 * abs(d[worst]):.1f} points ({worst[0]} {worst[1]:g}: {100 * m:.1f} ± {100 * sd:.1f}% "
+            f"vs {100 * p:.1f}%)")
+    n = int(done.loc[done["key"].isin(list(diffs)), "dataset"].nunique())
+    if unfinished:
+        return (ours, n, NOT_TESTABLE,
+                f"{len(unfinished)} of {len(PAPER_PER_TARGET)} targets unfinished or missing "
+                f"({', '.join(unfinished[:3])}{', …' if len(unfinished) > 3 else ''})")
+    within = sum(abs(x) <= TARGET_FRACTION_TOL for x in d.values())
+    if within == len(d):
+        return ours, n, REPRODUCED, f"every target within {TARGET_FRACTION_TOL:.0%} points of normal 1's"
+    if within >= len(d) / 2:
+        return ours, n, PARTLY, f"{within} of {len(d)} targets within {TARGET_FRACTION_TOL:.0%} points"
+    return ours, n, NOT_REPRODUCED, f"only {within} of {len(d)} targets within {TARGET_FRACTION_TOL:.0%} points"
 
 
 def check_span(tables, ctx):
@@ -582,11 +638,22 @@ def _circ(cond):
     return f"1&2 {c:.5f} ± {cs:.5f} vs all {a:.5f} ± {s:.5f}"
 
 
+def _per_target_paper() -> str:
+    parts = []
+    for chain in ("down", "up"):
+        ts = [t for c, t in PAPER_PER_TARGET if c == chain]
+        fr = [PAPER_PER_TARGET[chain, t][0] for t in ts]
+        parts.append(f"{100 * min(fr):.1f}–{100 * max(fr):.1f}% {chain} {ts[0]:.1f}→{ts[-1]:.1f}")
+    return "normal 1: " + ", ".join(parts)
+
+
 CLAIMS = (
     Claim("samples", "Fig 6", "walking samples per dataset", "51,053 / 49,171 / 52,822 (n = 3)", check_samples,
           gaits=False),
     Claim("first_target", "Fig 6, S1", "walking fraction of the first target (1.3 up, 1.2 down)",
           "39.3 / 42.9 / 40.7% up, 42.6 / 37.3% down", check_first_target, gaits=False),
+    Claim("per_target", "Fig 6, S1", "walking fraction per target (17 targets, both chains)",
+          _per_target_paper(), check_per_target, gaits=False),
     Claim("span", "Fig 6", "speed span of the samples", "0.565–1.691, 0.580–1.634, 0.563–1.615 m/s", check_span,
           gaits=False),
     Claim("steady", "Fig 10", "generated gaits steady at every target 0.75–1.6 for every A",
