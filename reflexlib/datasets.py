@@ -162,5 +162,5 @@ def dataset_tables(conds, run, datasets, convergence, measurement: dict | None =
                 trials_per_wall_second=n_trials / wall_eq if wall_eq > 0 else np.nan,
                 c_step_us=c_step * 1e6,
                 efficiency=physics_floor_efficiency(steps, c_step, wall_eq, cores)))
-    return (pd.DataFrame(rows, columns=SUMMARY_COLUMNS),
-            pd.DataFrame(by_target, columns=BY_TARGET_COLUMNS))
+    summary = pd.DataFrame(rows, columns=SUMMARY_COLUMNS).astype({"control_steps": "Int64"})
+    return summary, pd.DataFrame(by_target, columns=BY_TARGET_COLUMNS).astype({"n_walking": "Int64"})
