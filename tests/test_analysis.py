@@ -253,3 +253,100 @@ def test_mean_and_std_over_datasets_are_the_published_np_std():
     assert r.loc[10, "std"] == pytest.approx(np.std([0.9, 0.95, 1.0]), rel=1e-9)   # not ddof = 1
     one = an.relative_integrated_cot(t[t.dataset == "d1"], baseline=1, v_range=(0.7, 1.6))
     assert one.loc[10, "n"] == 1 and np.isnan(one.loc[10, "std"])
+
+
+# ---- the dataset tables (reflexlib.datasets, notebook 01) ---------------------------------------
+def _chain(root, cond, name, gens, steps, seconds, parts=()):
+    """A fabricated chain folder: convergence.csv of ``gens`` = [(target, generations)] with
+    ``steps`` and ``seconds`` per generation, and a part per (target, walking speeds)."""
+    out = root / cond / "chains" / name
+    (out / "parts").mkdir(parents=True)
+    pd.DataFrame([dict(target=t, generation=g, best_f=-1.0, mean_f=1.0, walking=0.5, sigma=0.1,
+                       steps=steps, seconds=seconds) for t, n in gens for g in range(n)]
+                 ).to_csv(out / "convergence.csv", index=False)
+    for k, (t, speeds) in enumerate(parts):
+        pd.DataFrame({"speed": speeds, "cot": 0.5, "target": t, "chain": name.split("_")[1]}
+                     ).to_parquet(out / "parts" / f"{k:02d}_target_{t:.3f}.parquet")
+
+
+@pytest.fixture
+def study(tmp_path):
+    """Two normal datasets and one of another condition, λ = 2, a study in progress: normal 1's
+    up chain is 2 generations into 1.4, normal 2's down chain 1 into 1.2 (no part yet)."""
+    _chain(tmp_path, "normal", "seed1_up", [(1.3, 3), (1.4, 2)], 1000, 10.0, [(1.3, [1.2, 1.25, 1.3, 1.28])])
+    _chain(tmp_path, "normal", "seed1_down", [(1.2, 3)], 500, 20.0, [(1.2, [1.1, 1.2])])
+    _chain(tmp_path, "normal", "seed2_up", [(1.3, 3)], 3000, 30.0, [(1.3, [1.3])])
+    _chain(tmp_path, "normal", "seed2_down", [(1.2, 1)], 100, 10.0)
+    _chain(tmp_path, "other_cost", "seed1_up", [(1.3, 3)], 1000, 10.0, [(1.3, [1.3, 1.31])])
+    from types import SimpleNamespace
+    conds = {"normal": SimpleNamespace(seeds=(1, 2), popsize=2),
+             "other_cost": SimpleNamespace(seeds=(1,), popsize=2)}
+    return tmp_path, conds
+
+
+def _tables(root, conds, measurement=None):
+    from reflexlib import datasets as dsm
+    data = {(c, s): dsm.load_dataset(root, c, s) for c in conds for s in conds[c].seeds}
+    conv = {(c, s, d): g for c in conds for s in conds[c].seeds for d in ("up", "down")
+            if (g := dsm.load_convergence(root, c, s, d)) is not None}
+    return dsm.dataset_tables(conds, list(conds), data, conv, measurement)
+
+
+def test_physics_floor_efficiency_formula():
+    from reflexlib.datasets import physics_floor_efficiency as eff
+    assert eff(6500, 1e-3, 48.0, 2) == pytest.approx(6.5 / 96)
+    assert np.isnan(eff(6500, np.nan, 48.0, 2)) and np.isnan(eff(6500, 1e-3, 0.0, 2))
+
+
+def test_dataset_timing_and_efficiency_on_a_chain_folder(study):
+    """Trials 16 / 8 / 6 of 30, the longest chain (normal 2 up) 90 s: 2-core wall equivalents
+    48 / 24 / 18 s; efficiency = steps × c_step / (wall equivalent × cores)."""
+    import importlib.util
+    root, conds = study
+    spec = importlib.util.spec_from_file_location(
+        "study_efficiency", Path(__file__).resolve().parents[1] / "benchmarks" / "study_efficiency.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    m = bench.efficiency(root, 1e-3, 2)                      # what --json writes, c_step given
+    assert m["wall_s"] == 90.0 and m["efficiency"] == pytest.approx(18.6 / 180)
+    s = _tables(root, conds, m)[0].set_index(["condition", "dataset"])
+    assert s["n_trials"].tolist() == [16, 8, 6]
+    assert s["control_steps"].tolist() == [6500, 9100, 3000]
+    assert s["chain_seconds"].tolist() == [110.0, 100.0, 30.0]
+    assert s.loc[("normal", 1), "trials_per_chain_second"] == pytest.approx(16 / 110)
+    assert s["wall_equivalent_s"].tolist() == pytest.approx([48.0, 24.0, 18.0])
+    assert s["trials_per_wall_second"].tolist() == pytest.approx([30 / 90] * 3)
+    assert s["efficiency"].tolist() == pytest.approx([6.5 / 96, 9.1 / 48, 3.0 / 36])
+    assert s["c_step_us"].tolist() == pytest.approx([1000.0] * 3)
+    # the datasets' efficiencies, weighted by their wall shares, are the study's
+    assert (s["efficiency"] * s["wall_equivalent_s"]).sum() / m["wall_s"] == pytest.approx(m["efficiency"])
+    # walking fraction over the finished targets' trials: normal 1 has 6 samples in 12 trials
+    assert s.loc[("normal", 1), ["n_walking", "walking_fraction", "targets_finished"]].tolist() == [6, 0.5, 2]
+    none = _tables(root, conds)[0]                           # no measurement: not measured
+    assert none["efficiency"].isna().all() and none["c_step_us"].isna().all()
+    assert none["wall_equivalent_s"].tolist() == pytest.approx([48.0, 24.0, 18.0])
+
+
+def test_the_measurement_is_read_from_the_results_folder(study):
+    from reflexlib import datasets as dsm
+    root, _ = study
+    assert dsm.read_measurement(root) is None
+    (root / dsm.EFFICIENCY_JSON).parent.mkdir(parents=True)
+    (root / dsm.EFFICIENCY_JSON).write_text('{"c_step_s": 0.0002, "cores": 2}')
+    assert dsm.read_measurement(root) == {"c_step_s": 0.0002, "cores": 2}
+
+
+def test_walking_by_target_beside_the_published_normal_1(study):
+    from reflexlib.claims import PAPER_PER_TARGET
+    root, conds = study
+    w = _tables(root, conds)[1].set_index(["condition", "dataset", "chain", "target"])
+    r = w.loc[("normal", 1, "up", 1.3)]
+    assert (r["n_walking"], r["walking_fraction"], r["speed_median"]) == (4, 4 / 6, pytest.approx(1.265))
+    assert (r["published_walking_fraction"], r["published_speed_median"]) == PAPER_PER_TARGET["up", 1.3]
+    assert w.loc[("normal", 1, "down", 1.2), "published_walking_fraction"] == 0.426
+    running = w.loc[("normal", 1, "up", 1.4)]                # unfinished: its samples are in the checkpoint
+    assert pd.isna(running["n_walking"]) and pd.isna(running["walking_fraction"])
+    assert running["published_walking_fraction"] == 0.662
+    other = w.loc[("other_cost", 1, "up", 1.3)]              # the published numbers are normal 1's
+    assert other["n_walking"] == 2
+    assert pd.isna(other["published_walking_fraction"]) and pd.isna(other["published_speed_median"])

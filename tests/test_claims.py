@@ -20,6 +20,19 @@ def rel_rows(keycol, values, v_range=(0.7, 1.6), **extra):
     return pd.DataFrame(rows)
 
 
+#: per-dataset offsets from normal 1's walking fraction (the published logs' datasets: 3 up, 2 down)
+OFFSETS = {"up": (-0.03, 0.0, 0.03), "down": (-0.03, 0.03)}
+
+
+def per_target_rows(shift=0.0):
+    """The targets after the first of each chain, normal 1's fraction (+ shift) ± the offsets."""
+    first = {c: v for c, (v, _) in claims.PAPER_FIRST_TARGET.items()}
+    return pd.DataFrame([dict(condition="normal", dataset=d + 1, chain=c, target=t, generations=300,
+                              walking_fraction=f + shift + off)
+                         for (c, t), (f, _) in claims.PAPER_PER_TARGET.items() if t != first[c]
+                         for d, off in enumerate(OFFSETS[c])])
+
+
 def paper_tables(v_range=(0.7, 1.6)):
     """The paper's numbers (published_numbers.md) in the shape of our tables."""
     ds = pd.DataFrame({"condition": "normal", "dataset": [1, 2, 3], "n_trials": claims.PAPER_TRIALS,
@@ -28,6 +41,7 @@ def paper_tables(v_range=(0.7, 1.6)):
     wt = pd.DataFrame({"condition": "normal", "dataset": [1, 2, 3, 1, 2], "generations": 300,
                        "chain": ["up"] * 3 + ["down"] * 2, "target": [1.3] * 3 + [1.2] * 2,
                        "walking_fraction": [0.393, 0.429, 0.407, 0.426, 0.373]})
+    wt = pd.concat([wt, per_target_rows()], ignore_index=True)
     gg = pd.DataFrame([dict(condition="normal", dataset=d, variant=f"A={a}", target=t, steady=True,
                             speed=t - 0.035 if t == 0.75 else t + 0.01,
                             cot=0.44 + 0.13 * (t - 0.75) / 0.85)
@@ -117,7 +131,7 @@ def test_missing_tables(has_datasets):
     """No table: nothing testable; in a run of the paper's own modulators (no dataset of ours,
     normal dataset 1 only) the dataset and robustness claims do not apply."""
     v = by_key(verdicts({}, Context(has_datasets=has_datasets)))
-    own = ["samples", "first_target", "span", "robust_short_body", "robust_double_delay", "robust_other_cost"]
+    own = ["samples", "first_target", "per_target", "span", "robust_short_body", "robust_double_delay", "robust_other_cost"]
     assert (v.drop(own)["verdict"] == NOT_TESTABLE).all()
     assert (v.loc[own, "verdict"] == (NOT_TESTABLE if has_datasets else NOT_APPLICABLE)).all()
     assert (v["n"] == 0).all()
@@ -151,6 +165,44 @@ def test_another_gait_protocol_makes_gait_claims_not_testable():
     note = claims.protocol_note(dict(claims.PAPER_PROTOCOL, measure_from=2.0, measure_to=4.0))
     assert "measure_from 2" in note
     v = by_key(verdicts(paper_tables(), Context(protocol=note)))
-    assert (v.loc[["samples", "first_target", "span"], "verdict"] == REPRODUCED).all()
-    assert (v.drop(["samples", "first_target", "span"])["verdict"] == NOT_TESTABLE).all()
+    own = ["samples", "first_target", "per_target", "span"]       # not on generated gaits
+    assert (v.loc[own, "verdict"] == REPRODUCED).all()
+    assert (v.drop(own)["verdict"] == NOT_TESTABLE).all()
     assert v.loc["circuits", "why"].startswith("not the paper's gait protocol")
+
+
+def test_walking_fraction_per_target():
+    """Ours per target (mean over the datasets that logged the chain) against normal 1's: within
+    TARGET_FRACTION_TOL at every target, at half of them, at fewer; not testable while a target is
+    unfinished or missing, our numbers shown all the same."""
+    def per_target(t):
+        return by_key(verdicts(t)).loc["per_target"]
+
+    t = paper_tables()
+    r = per_target(t)
+    assert r["verdict"] == REPRODUCED and r["n"] == 3
+    assert r["ours"].startswith("17 targets: |ours − published| median 0.0, max 2.7 points (down 1.2: 39.9 ± 2.6% vs 42.6%)")
+
+    wt = t["dataset_walking_by_target"]
+    far = claims.TARGET_FRACTION_TOL + 0.01
+    up = (wt["chain"] == "up") & (wt["target"] > 1.3)          # 7 of the 17 targets
+    t["dataset_walking_by_target"] = wt.assign(walking_fraction=wt["walking_fraction"] + np.where(up, far, 0))
+    assert per_target(t)["verdict"] == PARTLY
+    t["dataset_walking_by_target"] = wt.assign(walking_fraction=wt["walking_fraction"] - far)
+    assert per_target(t)["verdict"] == NOT_REPRODUCED
+    t["dataset_walking_by_target"] = wt.assign(
+        walking_fraction=wt["walking_fraction"] + np.where(up, far - 0.02, 0))   # just within
+    assert per_target(t)["verdict"] == REPRODUCED
+
+    running = wt.copy()
+    running.loc[(running["chain"] == "up") & (running["target"] == 2.0) & (running["dataset"] == 2),
+                "generations"] = 150
+    r = per_target(dict(t, dataset_walking_by_target=running))
+    assert r["verdict"] == NOT_TESTABLE and "1 of 17 targets unfinished or missing (up 2)" in r["why"]
+    assert r["ours"].startswith("17 targets")                   # datasets 1 and 3 finished it
+    missing = wt[~((wt["chain"] == "down") & (wt["target"] < 0.65))]       # down 0.6, 0.5, 0.4
+    r = per_target(dict(t, dataset_walking_by_target=missing))
+    assert r["verdict"] == NOT_TESTABLE and r["why"].startswith("3 of 17 targets")
+    assert r["ours"].startswith("14 targets")
+    r = per_target(dict(t, dataset_walking_by_target=wt.assign(generations=20)))
+    assert (r["verdict"], r["ours"]) == (NOT_TESTABLE, "—")
