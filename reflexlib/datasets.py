@@ -5,7 +5,8 @@ chain's ``convergence.csv`` has one row per target and generation, with the cont
 simulated (``steps``) and its wall seconds (``seconds``). From these, per dataset
 (:func:`dataset_tables`):
 
-* trials (generations logged × λ), walking samples, walking fraction, speed span, median CoT;
+* trials (generations logged × λ), walking samples, walking fraction (of the counted trials: the
+  injected start mean is not counted, §1, as in the published logs), speed span, median CoT;
 * control steps, chain seconds (both chains) and trials per chain-second;
 * the **2-core wall equivalent**: the dataset's share of the study's trials × the study's wall
   time, the wall being the longest chain's seconds (the chains run side by side from one start,
@@ -93,6 +94,13 @@ def _sum(log: pd.DataFrame, col: str) -> float:
     return float(log[col].sum()) if col in log and len(log) else np.nan
 
 
+def _counted(log: pd.DataFrame, popsize: int) -> np.ndarray:
+    """The counted trials of each logged generation: λ less the injected start mean (§1; its
+    sample is not stored and the logs' walking fraction leaves it out)."""
+    injected = log["injected"].fillna(0).to_numpy(float) if "injected" in log else np.zeros(len(log))
+    return popsize - injected
+
+
 def study_wall(convergence) -> float:
     """The study's wall seconds: the longest chain's (its generations' seconds summed)."""
     return max((_sum(g, "seconds") for g in convergence.values()), default=np.nan)
@@ -133,15 +141,16 @@ def dataset_tables(conds, run, datasets, convergence, measurement: dict | None =
             done_trials, finished = 0, 0
             for (d, t), g in log.groupby(["chain", "target"], sort=False):
                 n_t = len(g) * cond.popsize
+                n_c = float(_counted(g, cond.popsize).sum())
                 is_known = known is None or (d, round(float(t), 3)) in known
                 mine = (df["chain"] == d) & np.isclose(df["target"], t) if df is not None else None
                 n_w = int(mine.sum()) if is_known and mine is not None else (0 if is_known else np.nan)
-                done_trials += n_t if is_known else 0
+                done_trials += n_c if is_known else 0
                 finished += is_known
                 pub_w, pub_v = _published(c, d, t)
                 by_target.append(dict(
                     condition=c, dataset=s, chain=d, target=t, generations=len(g), n_trials=n_t,
-                    n_walking=n_w, walking_fraction=n_w / n_t if n_t else np.nan,
+                    n_walking=n_w, walking_fraction=n_w / n_c if n_c else np.nan,
                     best_f_final=g["best_f"].iloc[-1],
                     speed_median=df.loc[mine, "speed"].median() if is_known and mine is not None else np.nan,
                     published_walking_fraction=pub_w, published_speed_median=pub_v))
@@ -155,7 +164,8 @@ def dataset_tables(conds, run, datasets, convergence, measurement: dict | None =
                 speed_max=ok["speed"].max() if has else np.nan,
                 cot_median=ok["cot"].median() if has else np.nan,
                 generations_logged=len(log),
-                n_walking_log=float((log["walking"] * cond.popsize).sum()) if len(log) else np.nan,
+                n_walking_log=(float((log["walking"] * _counted(log, cond.popsize)).sum())
+                               if len(log) else np.nan),
                 targets_finished=finished, control_steps=steps, chain_seconds=seconds,
                 trials_per_chain_second=n_trials / seconds if seconds > 0 else np.nan,
                 wall_equivalent_s=wall_eq,

@@ -256,14 +256,17 @@ def test_mean_and_std_over_datasets_are_the_published_np_std():
 
 
 # ---- the dataset tables (reflexlib.datasets, notebook 01) ---------------------------------------
-def _chain(root, cond, name, gens, steps, seconds, parts=()):
+def _chain(root, cond, name, gens, steps, seconds, parts=(), injected=None):
     """A fabricated chain folder: convergence.csv of ``gens`` = [(target, generations)] with
-    ``steps`` and ``seconds`` per generation, and a part per (target, walking speeds)."""
+    ``steps`` and ``seconds`` per generation, and a part per (target, walking speeds); with
+    ``injected``, the log's column of that name: 1 in each target's first generation."""
     out = root / cond / "chains" / name
     (out / "parts").mkdir(parents=True)
-    pd.DataFrame([dict(target=t, generation=g, best_f=-1.0, mean_f=1.0, walking=0.5, sigma=0.1,
-                       steps=steps, seconds=seconds) for t, n in gens for g in range(n)]
-                 ).to_csv(out / "convergence.csv", index=False)
+    log = pd.DataFrame([dict(target=t, generation=g, best_f=-1.0, mean_f=1.0, walking=0.5, sigma=0.1,
+                             steps=steps, seconds=seconds) for t, n in gens for g in range(n)])
+    if injected:
+        log["injected"] = (log["generation"] == 0).astype(int)
+    log.to_csv(out / "convergence.csv", index=False)
     for k, (t, speeds) in enumerate(parts):
         pd.DataFrame({"speed": speeds, "cot": 0.5, "target": t, "chain": name.split("_")[1]}
                      ).to_parquet(out / "parts" / f"{k:02d}_target_{t:.3f}.parquet")
@@ -350,3 +353,20 @@ def test_walking_by_target_beside_the_published_normal_1(study):
     other = w.loc[("other_cost", 1, "up", 1.3)]              # the published numbers are normal 1's
     assert other["n_walking"] == 2
     assert pd.isna(other["published_walking_fraction"]) and pd.isna(other["published_speed_median"])
+
+
+def test_walking_fractions_leave_the_injected_start_mean_out(tmp_path):
+    """The injected start mean (§1) is neither a sample nor a counted trial: with λ = 2 and one
+    injected trial in the first of 3 generations, 4 samples are 4 of 5 counted trials, as the
+    published logs count them; the log's walking fractions (0.5 each) count 2.5 walkers."""
+    from types import SimpleNamespace
+    _chain(tmp_path, "normal", "seed1_up", [(1.3, 3)], 1000, 10.0, [(1.3, [1.2, 1.25, 1.3, 1.28])],
+           injected=True)
+    _chain(tmp_path, "normal", "seed1_down", [(1.2, 3)], 1000, 10.0, [(1.2, [1.2])])
+    s, w = _tables(tmp_path, {"normal": SimpleNamespace(seeds=(1,), popsize=2)})
+    w = w.set_index(["chain", "target"])
+    assert w.loc[("up", 1.3), "walking_fraction"] == pytest.approx(4 / 5)
+    assert w.loc[("down", 1.2), "walking_fraction"] == pytest.approx(1 / 6)
+    assert s["n_trials"].tolist() == [12]
+    assert s["walking_fraction"].tolist() == pytest.approx([5 / 11])
+    assert s["n_walking_log"].tolist() == pytest.approx([2.5 + 3.0])
