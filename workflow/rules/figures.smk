@@ -49,9 +49,12 @@ rule nb_dataset:
         data=lambda w: [f"{R}/{c}/datasets/seed{s}.parquet" for c in SEARCHED for s in seeds(c)],
         conv=lambda w: [f"{R}/{c}/chains/seed{s}_{d}/convergence.csv" for c in SEARCHED for s in seeds(c)
                         for d in ("up", "down")],
+        # the committed step-cost measurement of the efficiency column, once there is one
+        efficiency=lambda w: [p] if os.path.exists(p := f"{R}/benchmarks/study_efficiency.json") else [],
     output:
         nb=f"{NB}/01_dataset.ipynb",
         fig6=shown(f"{FIGS}/fig06_dataset.png", "fig06", DATASETS),
+        by_target=shown(f"{FIGS}/fig06_walking_by_target.png", "fig06_by_target", DATASETS),
         s1=shown(f"{FIGS}/figS1_convergence.png", "figS1", DATASETS),
         table=shown(f"{TABS}/dataset_summary.csv", "dataset_summary", DATASETS),
     params:
