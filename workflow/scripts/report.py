@@ -108,6 +108,24 @@ s += ["## Verdicts\n",
          cols=["fig", "claim", "paper", "ours", "n", "verdict", "why"]), ""]
 
 ds = table("dataset_summary.csv")
+#: the dataset table's columns in the report: its samples, then its time
+DS_SAMPLES = ["condition", "dataset", "n_trials", "n_walking", "walking_fraction", "speed_min",
+              "speed_max", "cot_median", "targets_finished"]
+DS_TIMING = ["condition", "dataset", "n_trials", "control_steps", "chain_seconds",
+             "trials_per_chain_second", "wall_equivalent_s", "trials_per_wall_second", "c_step_us",
+             "efficiency"]
+
+
+def per_target_table(wt) -> pd.DataFrame | None:
+    """Chain target × dataset walking fractions of the normal condition, with the published one."""
+    if wt is None or wt.empty or NORMAL not in set(wt["condition"]):
+        return None
+    wt = wt[wt["condition"] == NORMAL]
+    out = wt.set_index(["chain", "target", "dataset"])["walking_fraction"].unstack("dataset")
+    out.columns = [f"dataset {c}" for c in out.columns]
+    if "published_walking_fraction" in wt:          # (tables of notebook 01 before issue 12)
+        out["published"] = wt.groupby(["chain", "target"])["published_walking_fraction"].first()
+    return out.reset_index()
 
 
 def span_warnings(summary) -> list:
@@ -139,8 +157,20 @@ if warn:
 s += ["## Fig 6 — the datasets\n",
       "Paper: about half of the 102,000 trials walk (about 50,000 samples per dataset); samples span "
       "about 0.56–1.69 m/s; CoT over speed is concave-up.\n", fig("fig06_dataset", "Fig 6"),
-      fig("figS1_convergence", "S1"),
-      md(ds) if HAS_DATASETS else "_Not applicable: this run analyses the paper's own modulators and has no dataset._\n"]
+      fig("figS1_convergence", "S1")]
+if HAS_DATASETS:
+    s += ["Samples (`tables/dataset_summary.csv`; walking fraction of the counted trials of the "
+          "finished targets):\n", md(ds, cols=DS_SAMPLES),
+          "Time (issue 12, \"Measured, not extrapolated\"): control steps and seconds of both "
+          "chains; the 2-core wall equivalent is the dataset's share of the study's trials × the "
+          "study's wall (its longest chain); efficiency = control steps × the bare step cost "
+          "(`benchmarks/study_efficiency.json`) / (wall equivalent × cores).\n",
+          md(ds, cols=DS_TIMING),
+          "Walking fraction per target, ours per dataset beside the published normal 1 "
+          "(`tables/dataset_walking_by_target.csv`):\n", fig("fig06_walking_by_target", "per target"),
+          md(per_target_table(table("dataset_walking_by_target.csv")))]
+else:
+    s += ["_Not applicable: this run analyses the paper's own modulators and has no dataset._\n"]
 
 gg = table("generated_gaits.csv")
 s += ["## Generated gaits (Fig 10 left, protocol §3)\n",
