@@ -17,8 +17,10 @@ configfile: "config.yaml"
 
 
 validate(config, "workflow/schemas/config.schema.yaml")
-# a setting of the terminal, not of the study: out of config, so that changing it reruns no job
-PROGRESS_INTERVAL = config.pop("progress_interval")
+# settings of the execution, not of the study: out of config (and so out of results/config.json,
+# which reflexlib.checkout compares), so that changing them reruns no job
+PROGRESS_INTERVAL = config.pop("progress_interval")    # the terminal's progress lines
+WORKERS = config.pop("workers")                        # processes of one heavy job: its threads
 
 
 include: "workflow/rules/common.smk"

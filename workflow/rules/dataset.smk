@@ -20,7 +20,7 @@ rule chain:
         # the chain's settings: a change in config reruns the job (and its checkpoint refuses
         # to resume under other settings, naming what differs)
         settings=lambda w: chain_identity(w.cond, w.seed, w.direction),
-    threads: config["workers"]
+    threads: WORKERS
     resources:
         runtime=24 * 60,
     conda:

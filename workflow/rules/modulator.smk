@@ -36,7 +36,7 @@ rule gaits:
         cache=f"{R}/cache/gaits",
         targets=lambda w: list(COND[w.cond].gait_targets),
         protocol=lambda w: str(COND[w.cond].protocol),
-    threads: config["workers"]
+    threads: WORKERS
     conda:
         ENV
     script:

@@ -18,7 +18,7 @@ rule start:
         cond="|".join(re.escape(c) for c in FOUND_START) or "(?!)",
     params:
         settings=lambda w: json.dumps(COND[w.cond].start_settings().identity(), sort_keys=True),
-    threads: config["workers"]
+    threads: WORKERS
     conda:
         ENV
     script:

@@ -26,7 +26,7 @@ rule transitions:
     params:
         settings=lambda w: json.dumps(config["transitions"], sort_keys=True),
         protocol=lambda w: str(COND[w.cond].protocol),
-    threads: config["workers"]
+    threads: WORKERS
     conda:
         ENV
     script:

@@ -17,7 +17,9 @@ properties:
     type: integer
     minimum: 1
     default: 2
-    description: worker processes of one heavy job (a chain, a gait sweep)
+    description: >
+      worker processes of one heavy job (a chain, a gait sweep): its threads. Not a setting
+      of the study (a dataset does not depend on it): changing it reruns no job
   progress_interval:
     type: number
     minimum: 0
