@@ -256,16 +256,22 @@ def test_a_stopped_run_resumes_with_the_plain_command(snakemake, checkout, tmp_p
     assert job_log.startswith(log.split("interrupted")[0])   # the job's log keeps the history
 
 
+def git_clone(source: Path, dest: Path) -> Path:
+    """A git clone of ``source``'s committed HEAD at ``dest``."""
+    if not (source / ".git").exists():
+        pytest.skip("not a git checkout: nothing committed to clone")
+    subprocess.run(["git", "clone", "-q", str(source), str(dest)], check=True)
+    return dest
+
+
 def fresh_clone(tmp_path) -> Path:
     """A git clone of the committed checkout, with ../shared beside it as the config expects."""
-    if not (ROOT / ".git").exists():
-        pytest.skip("not a git checkout: nothing committed to clone")
     pub = ROOT.parent / "shared" / "data" / "published"
     if not (pub / "modulator_normal1_A1.csv").exists():
         pytest.skip(f"the published modulators are not here ({pub}): the published profile needs them")
-    subprocess.run(["git", "clone", "-q", str(ROOT), str(tmp_path / "repo")], check=True)
+    repo = git_clone(ROOT, tmp_path / "repo")
     (tmp_path / "shared").symlink_to(ROOT.parent / "shared")
-    return tmp_path / "repo"
+    return repo
 
 
 def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
@@ -293,3 +299,58 @@ def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     counts, out = dry_run()
     assert counts.get("config_snapshot") == 1 and counts.get("nb_cot") == 1, counts
     assert "transitions" not in counts and "gaits" not in counts, counts
+
+
+#: a study as small as the chain rule allows: one dataset, one target per chain, 3 × 8 short trials
+TINY_STUDY = """\
+run: [normal]
+conditions:
+  normal:
+    seeds: [1]
+    chains: {up: [1.3, 1.3], down: [1.2, 1.2], step: 0.1}
+    generations: 3
+    popsize: 8
+    mu: 4
+    trial_steps: 300
+    noise_start: 100
+    degree: 1
+"""
+
+
+@pytest.mark.workflow
+def test_a_fresh_clone_of_a_committed_study_plans_no_chain_job(tmp_path):
+    """The paper-scale study's way, in small: the default run (results: results) makes its chains
+    with --config workers=1 and its config snapshot, and commits them. A fresh clone's dry run then
+    plans the rest of the study but no chain (nor config snapshot), with any number of workers (not
+    a setting of the study). A chain setting changed in config is seen there too, though a clone
+    has no Snakemake records of params: the plan stops, naming it (the chain's settings.json)."""
+    made = git_clone(ROOT, tmp_path / "made")
+    git = ["git", "-c", "user.name=test", "-c", "user.email=test@example.org"]
+    # the paper-scale study's own chains are committed under results/normal: this study replaces them
+    subprocess.run(git + ["rm", "-r", "-q", "--ignore-unmatch", "results/normal"], cwd=made, check=True)
+    (made / "tiny.yaml").write_text(TINY_STUDY)
+    chains = [f"results/normal/chains/seed1_{d}/summary.json" for d in ("up", "down")]
+    r = subprocess.run(SNAKEMAKE + ["--cores", "2", "--configfile", "tiny.yaml", "--config", "workers=1",
+                                    "--", *chains, "results/config.json"],
+                       cwd=made, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
+    subprocess.run(git + ["add", "tiny.yaml", "results"], cwd=made, check=True)
+    subprocess.run(git + ["commit", "-q", "-m", "the tiny study's chains"], cwd=made, check=True)
+    repo = git_clone(made, tmp_path / "fresh")
+
+    def dry_run(*args):
+        return subprocess.run(SNAKEMAKE + ["-n", "--cores", "2", "--configfile", "tiny.yaml", *args],
+                              cwd=repo, capture_output=True, text=True, timeout=600)
+
+    for workers in ([], ["--config", "workers=1"]):
+        r = dry_run(*workers)
+        assert r.returncode == 0, r.stderr[-3000:]
+        counts = job_counts(r.stdout)
+        assert counts.get("dataset") == 1 and counts.get("nb_dataset") == 1, counts
+        assert "chain" not in counts and "config_snapshot" not in counts, (workers, counts)
+    study = repo / "tiny.yaml"
+    study.write_text(study.read_text().replace("generations: 3", "generations: 4"))
+    r = dry_run()
+    assert r.returncode != 0
+    assert ("results/normal/chains/seed1_up/settings.json records other settings than config gives "
+            "this chain (differing: generations)") in r.stdout + r.stderr
