@@ -68,6 +68,34 @@ def chain_identity(cond, seed, direction):
     return json.dumps(settings.identity(start_vector=settings.setup.start_file is None), sort_keys=True)
 
 
+#: a chain's folder (rule chain)
+CHAIN = f"{R}/{{cond}}/chains/seed{{seed}}_{{direction}}"
+
+
+def chain_recorded_settings(w):
+    """No input: checks that a chain folder (protocol.md §1) either is new or records (in its
+    settings.json, written by the chain and committed with it) the settings config gives it,
+    else stops the plan naming what differs. Snakemake sees a change of params only in its
+    records, which a fresh clone has none of, and a finished chain has no input a change could
+    date: the chain would stand, and its dataset be merged under settings it was not run with.
+    Where Snakemake has records the chain would be planned and then refuse to resume
+    (reflexlib.search.load_checkpoint, with the same advice); the plan stops before any job in
+    both cases."""
+    folder = CHAIN.format(**w)
+    recorded = os.path.join(folder, "settings.json")
+    if os.path.exists(recorded):
+        with open(recorded) as f:
+            old = json.load(f)
+        new = json.loads(chain_identity(w.cond, w.seed, w.direction))
+        # a start file's values are not in config's identity (the file is the chain's input)
+        diff = sorted(k for k, v in new.items() if old.get(k) != v)
+        if diff:
+            raise ValueError(f"{recorded} records other settings than config gives this chain "
+                             f"(differing: {', '.join(diff)}): change them back, use another "
+                             f"results directory, or delete {folder} to run the chain again")
+    return []
+
+
 def start_input(cond):
     """The start file a condition's chains start from ([] for one of the paper's start vectors)."""
     f = COND[cond].setup.start_file
