@@ -301,14 +301,14 @@ def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     assert "transitions" not in counts and "gaits" not in counts, counts
 
 
-#: a study as small as the chain rule allows: one dataset, one target per chain, 3 × 8 short trials
+#: a study as small as the chain rule allows: one dataset, one target per chain, 2 × 8 short trials
 TINY_STUDY = """\
 run: [normal]
 conditions:
   normal:
     seeds: [1]
     chains: {up: [1.3, 1.3], down: [1.2, 1.2], step: 0.1}
-    generations: 3
+    generations: 2
     popsize: 8
     mu: 4
     trial_steps: 300
@@ -349,7 +349,7 @@ def test_a_fresh_clone_of_a_committed_study_plans_no_chain_job(tmp_path):
         assert counts.get("dataset") == 1 and counts.get("nb_dataset") == 1, counts
         assert "chain" not in counts and "config_snapshot" not in counts, (workers, counts)
     study = repo / "tiny.yaml"
-    study.write_text(study.read_text().replace("generations: 3", "generations: 4"))
+    study.write_text(study.read_text().replace("generations: 2", "generations: 3"))
     r = dry_run()
     assert r.returncode != 0
     assert ("results/normal/chains/seed1_up/settings.json records other settings than config gives "
