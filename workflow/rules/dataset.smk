@@ -19,8 +19,8 @@ rule chain:
         direction="up|down",
         seed=r"\d+",
     params:
-        # the chain's settings: a change in config reruns the job (and its checkpoint refuses
-        # to resume under other settings, naming what differs)
+        # the chain's settings, in Snakemake's records; a chain folder made with others stops
+        # the plan (chain_recorded_settings), also where there are no records (a fresh clone)
         settings=lambda w: chain_identity(w.cond, w.seed, w.direction),
     threads: WORKERS
     resources:
