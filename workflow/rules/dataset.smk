@@ -4,11 +4,13 @@
 rule chain:
     input:
         start=lambda w: start_input(w.cond),
+        # none: a chain folder made with other settings than config's stops the plan
+        recorded=chain_recorded_settings,
     output:
         # the rows stay in the chain's parts/ (stored once, in git for the study); summary.json
         # lists them with their hashes, and both files are written again by a rerun
-        summary=f"{R}/{{cond}}/chains/seed{{seed}}_{{direction}}/summary.json",
-        convergence=f"{R}/{{cond}}/chains/seed{{seed}}_{{direction}}/convergence.csv",
+        summary=f"{CHAIN}/summary.json",
+        convergence=f"{CHAIN}/convergence.csv",
     log:
         f"{R}/logs/chain_{{cond}}_seed{{seed}}_{{direction}}.log",
     benchmark:
@@ -17,10 +19,10 @@ rule chain:
         direction="up|down",
         seed=r"\d+",
     params:
-        # the chain's settings: a change in config reruns the job (and its checkpoint refuses
-        # to resume under other settings, naming what differs)
+        # the chain's settings, in Snakemake's records; a chain folder made with others stops
+        # the plan (chain_recorded_settings), also where there are no records (a fresh clone)
         settings=lambda w: chain_identity(w.cond, w.seed, w.direction),
-    threads: config["workers"]
+    threads: WORKERS
     resources:
         runtime=24 * 60,
     conda:
