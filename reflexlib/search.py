@@ -376,7 +376,8 @@ def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
     (out / "parts").mkdir(parents=True, exist_ok=True)
     with chain_lock(out, wait=wait, stream=stream):
         state = start_chain(out, settings, fingerprint, stream=stream)
-        (out / "settings.json").write_text(json.dumps(ident, indent=1))
+        # atomic: the workflow reads it while planning (chain_recorded_settings)
+        write_atomic(out / "settings.json", lambda p: p.write_text(json.dumps(ident, indent=1)))
         _run_generations(settings, out, state, workers, progress_every, stream)
         return finish_chain(out, settings, state)
 
