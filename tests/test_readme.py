@@ -78,3 +78,17 @@ def test_new_condition_example_adds_to_the_papers(tmp_path):
     # 4 searched conditions of the paper (3 + 2 + 2 + 2 datasets) and body90 (1), two chains each
     assert int(jobs["chain"]) == 2 * (3 + 2 + 2 + 2 + 1), plan
     assert int(jobs["start"]) == 1, plan          # body90's start gait, found before its chains
+
+
+def test_normal_profile_plans_the_normal_condition_alone(tmp_path):
+    """profiles/normal.yaml (README, "The paper-scale study, across sessions") plans the normal
+    condition's 6 chains, 3 datasets and 15 modulators to the report, and no robustness chain."""
+    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--quiet", "rules",
+                        "--configfile", "profiles/normal.yaml", "--config", f"results={tmp_path / 'r'}"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    plan = r.stdout + r.stderr
+    jobs = {k: int(n) for k, n in re.findall(r"^(\w+)\s+(\d+)$", plan, flags=re.M)}
+    assert (jobs["chain"], jobs["dataset"], jobs["modulator"]) == (6, 3, 15), plan
+    assert jobs["report"] == 1 and "start" not in jobs, plan
+    assert "profiles/normal.yaml" in (ROOT / "README.md").read_text()
