@@ -30,7 +30,7 @@ from .claims import PAPER_PER_TARGET
 
 __all__ = ["EFFICIENCY_JSON", "PUBLISHED_CONDITION", "physics_floor_efficiency", "read_measurement",
            "load_dataset", "load_convergence", "study_wall", "dataset_tables",
-           "SUMMARY_COLUMNS", "BY_TARGET_COLUMNS"]
+           "SUMMARY_COLUMNS", "WALL_TIME_COLUMNS", "BY_TARGET_COLUMNS"]
 
 EFFICIENCY_JSON = Path("benchmarks") / "study_efficiency.json"
 """Where, under a results folder, the committed step-cost measurement lies."""
@@ -38,6 +38,10 @@ PUBLISHED_CONDITION = "normal"
 """The condition whose chains the published per-target numbers (normal 1) describe."""
 CHAINS = ("up", "down")
 LOG_COLUMNS = ["target", "generation", "best_f", "mean_f", "walking", "sigma", "steps", "seconds", "chain"]
+#: the columns of the summary that measure wall time, so differ from one run of the same study to
+#: the next (everything else is a function of the study's data)
+WALL_TIME_COLUMNS = ("chain_seconds", "trials_per_chain_second", "wall_equivalent_s",
+                     "trials_per_wall_second", "efficiency")
 SUMMARY_COLUMNS = ["condition", "dataset", "n_trials", "n_walking", "walking_fraction", "speed_min",
                    "speed_max", "cot_median", "generations_logged", "n_walking_log", "targets_finished",
                    "control_steps", "chain_seconds", "trials_per_chain_second", "wall_equivalent_s",

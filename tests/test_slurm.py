@@ -21,6 +21,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from reflexlib.datasets import WALL_TIME_COLUMNS
+
 import slurm_cluster
 
 pytestmark = pytest.mark.slurm
@@ -128,6 +130,9 @@ def differences(a: Path, b: Path) -> list[str]:
             same = pd.read_parquet(pa).equals(pd.read_parquet(pb))
         elif parts[-1] == "convergence.csv":     # a chain's log; its "seconds" column is wall time
             same = pd.read_csv(pa).drop(columns="seconds").equals(pd.read_csv(pb).drop(columns="seconds"))
+        elif parts[-1] == "dataset_summary.csv":  # notebook 01's table: its timing is wall time
+            same = (pd.read_csv(pa).drop(columns=list(WALL_TIME_COLUMNS))
+                    .equals(pd.read_csv(pb).drop(columns=list(WALL_TIME_COLUMNS))))
         elif parts[-1] == "summary.json":        # a finished chain; "wall_seconds" is wall time
             ja, jb = (json.loads(p.read_text()) for p in (pa, pb))
             same = {**ja, "wall_seconds": 0} == {**jb, "wall_seconds": 0}
