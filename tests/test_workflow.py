@@ -240,7 +240,10 @@ def test_a_stopped_run_resumes_with_the_plain_command(snakemake, checkout, tmp_p
                         "--config", f"results={tmp_path}"]
     conv = Path(target).parent / "convergence.csv"
     p = subprocess.Popen(args, cwd=checkout, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                         text=True, start_new_session=True)
+                         text=True, start_new_session=True,
+                         # the default Ctrl-C of a terminal, even under a runner started with
+                         # `cmd &` (nohup, CI), which ignores SIGINT for its children
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 300
     while time.time() < deadline and p.poll() is None and not (conv.exists() and len(pd.read_csv(conv)) >= 2):
         time.sleep(0.1)
