@@ -79,12 +79,11 @@ def efficiency(results, c_step: float, cores: int, exclude_seconds: float = 0.0)
     if not chains:
         raise SystemExit(f"no chains with a convergence log under {results}")
     wall = max(c["seconds"] for c in chains.values()) - exclude_seconds
-    floor = sum(c["steps"] for c in chains.values()) * c_step
+    steps = sum(c["steps"] for c in chains.values())
     for c in chains.values():
         c["physics_s"] = c["steps"] * c_step
-    return dict(c_step_s=c_step, cores=cores, wall_s=wall, physics_s=floor,
-                efficiency=physics_floor_efficiency(sum(c["steps"] for c in chains.values()), c_step,
-                                                    wall, cores), chains=chains)
+    return dict(c_step_s=c_step, cores=cores, wall_s=wall, physics_s=steps * c_step,
+                efficiency=physics_floor_efficiency(steps, c_step, wall, cores), chains=chains)
 
 
 def finished_steps(results) -> dict:
