@@ -4,6 +4,7 @@ steps the chains simulated, over the wall time the chains took.
     python benchmarks/study_efficiency.py results [--cores 2] [--repeats 5] [--json FILE]
     python benchmarks/study_efficiency.py results --window 600 [--pause-pgid PGID]
     python benchmarks/study_efficiency.py results --json results/benchmarks/study_efficiency.json
+    python benchmarks/study_efficiency.py results --window 600 --pause-pgid PGID --search-trials 10
 
 The JSON (the committed measurement the dataset tables of notebook 01 read, reflexlib.datasets)
 holds the step cost ``c_step_s``, ``cores``, the wall and efficiency, each chain's generations,
@@ -29,6 +30,14 @@ generation barriers and whatever else ran on the machine. Measure it with the st
 alone; to measure the step cost without the study competing for the cores, pause it for the
 few seconds it takes (``kill -STOP`` / ``kill -CONT`` of its process group; the generation in
 progress then counts the pause, which ``--exclude-seconds`` can subtract).
+
+The replay floor is a walking gait, but a search's trials also stumble and fall, and a body with
+more contacts costs more per step. ``--search-trials N`` measures that too
+(:func:`search_step_cost`): N trials of each unfinished chain's next generation, run here one by
+one beside the replay floor, give ``search_over_floor``, the search's own cost of a control step
+over the floor's. The window's efficiency times that ratio, ``search_efficiency``, is the share of
+the cores' time that went to the chains' trials; what is left is process traffic, CMA-ES, files
+and scheduling.
 """
 from __future__ import annotations
 
@@ -36,6 +45,7 @@ import argparse
 import datetime
 import json
 import os
+import pickle
 import platform
 import signal
 import statistics
@@ -47,6 +57,8 @@ import pandas as pd
 
 from reflexlib.bench import _walking_state, recorded_controls, replay_floor
 from reflexlib.datasets import physics_floor_efficiency
+from reflexlib.search import _noise_seed, ask_in_bounds
+from reflexlib.trial import Setup, evaluate
 
 
 def control_step_cost(repeats: int = 5) -> float:
@@ -103,11 +115,62 @@ def window_efficiency(results, c_step: float, cores: int, window: float) -> dict
                 window_steps=steps)
 
 
-def paused_step_cost(pgid: int, repeats: int) -> float:
-    """:func:`control_step_cost` with the process group ``pgid`` stopped meanwhile."""
+def search_generations(results, trials: int) -> list:
+    """The first ``trials`` candidates of each unfinished chain's next generation, as ``(chain,
+    x, target, setup, noise seed)``: the very trials the chain will run next, since its CMA-ES
+    samples from a generator of its own that is saved with it (``reflexlib.search.new_strategy``).
+    The checkpoint is only read."""
+    jobs = []
+    for ck in sorted(Path(results).glob("*/chains/*/checkpoint.pkl")):
+        with open(ck, "rb") as fh:
+            state = pickle.load(fh)
+        if state["complete"]:
+            continue
+        s = state["settings"]
+        setup, target = Setup(**s["setup"]), s["targets"][state["k"]]
+        X, _, _ = ask_in_bounds(state["es"])
+        name = str(ck.parent.relative_to(results))
+        jobs += [(name, x, target, setup, _noise_seed(s["seed"], target, state["gen"], i))
+                 for i, x in enumerate(X[:trials])]
+    if not jobs:
+        raise SystemExit(f"no unfinished chain with a checkpoint under {results}")
+    return jobs
+
+
+def search_step_cost(results, trials: int, repeats: int) -> dict:
+    """The cost of one control step of the search's own trials against the replay floor.
+
+    The replay floor is a walking gait; a search's trials also stumble and fall, with more
+    contacts per step. Each repeat times the replay floor, then the trials of
+    :func:`search_generations` one after the other in this process, as a chain with one worker
+    evaluates them (controller, energy and noise included; ``reflexlib bench`` finds their
+    overhead within the noise of this machine). Medians over ``repeats``; the trials are the same
+    in each repeat, so their control steps are too.
+    """
+    jobs = search_generations(results, trials)
+    w, _ = _walking_state()
+    controls = recorded_controls(w)
+    replay_floor(w, controls)                       # compile / load the numba caches
+    evaluate(jobs[0][1], jobs[0][2], setup=jobs[0][3], noise_seed=jobs[0][4])
+    floor, search, steps = [], [], 0
+    for _ in range(repeats):
+        floor.append(replay_floor(w, controls) / len(controls))
+        t, steps = time.perf_counter(), 0
+        for _, x, target, setup, seedseq in jobs:
+            steps += evaluate(x, target, setup=setup, noise_seed=seedseq).steps
+        search.append((time.perf_counter() - t) / steps)
+    c_floor, c_search = statistics.median(floor), statistics.median(search)
+    return dict(c_step_s=c_floor, c_search_step_s=c_search, search_over_floor=c_search / c_floor,
+                search_trials=len(jobs), search_steps=steps)
+
+
+def paused(pgid: int | None, measure, *args):
+    """``measure(*args)``, with the process group ``pgid`` (if any) stopped meanwhile."""
+    if pgid is None:
+        return measure(*args)
     os.killpg(pgid, signal.SIGSTOP)
     try:
-        return control_step_cost(repeats)
+        return measure(*args)
     finally:
         os.killpg(pgid, signal.SIGCONT)
 
@@ -121,21 +184,38 @@ def main(argv=None) -> int:
     ap.add_argument("--window", type=float, help="measure the next WINDOW seconds of the study")
     ap.add_argument("--pause-pgid", type=int, help="stop this process group while the step cost "
                     "is measured")
+    ap.add_argument("--search-trials", type=int, metavar="N",
+                    help="also measure the step cost of N trials of each unfinished chain's next "
+                    "generation (search_step_cost) and split the efficiency by it")
     ap.add_argument("--json", help="write the measurement here (the dataset tables read "
                     "<results>/benchmarks/study_efficiency.json)")
     a = ap.parse_args(argv)
-    c = paused_step_cost(a.pause_pgid, a.repeats) if a.pause_pgid else control_step_cost(a.repeats)
+    search = {}
+    if a.search_trials:
+        search = paused(a.pause_pgid, search_step_cost, a.results, a.search_trials, a.repeats)
+        c = search["c_step_s"]
+    else:
+        c = paused(a.pause_pgid, control_step_cost, a.repeats)
     meta = dict(measured=machine(), repeats=a.repeats, paused=a.pause_pgid is not None)
+    if search:
+        print(f"search trials: {search['search_trials']} ({search['search_steps']:,d} control steps), "
+              f"{search['c_search_step_s'] * 1e6:.1f} µs per control step, "
+              f"{search['search_over_floor']:.3f} × the replay floor")
     if a.window:
         res = window_efficiency(a.results, c, a.cores, a.window)
+        if search:
+            res = dict(res, **search, search_efficiency=res["efficiency"] * search["search_over_floor"])
         print(f"bare control step (4 mj_step, replay floor): {c * 1e6:.1f} µs")
         for name, n in res["window_steps"].items():
             print(f"{name:28s} {n:11,d} control steps in the window, physics {n * c:6.0f} s")
         print(f"physics-floor efficiency over {res['wall_s']:.0f} s: {res['efficiency']:.3f} "
               f"({res['physics_s']:.0f} s of MuJoCo stepping over {res['wall_s']:.0f} s × {a.cores} cores)")
+        if search:
+            print(f"at the search trials' own step cost: {res['search_efficiency']:.3f} of the cores' "
+                  f"time went to the chains' trials (the rest: processes, CMA-ES, files, scheduling)")
         write_json(a.json, dict(res, mode="window", **meta))
         return 0
-    res = efficiency(a.results, c, a.cores, a.exclude_seconds)
+    res = dict(efficiency(a.results, c, a.cores, a.exclude_seconds), **search)
     print(f"bare control step (4 mj_step, replay floor): {c * 1e6:.1f} µs")
     for name, ch in res["chains"].items():
         print(f"{name:28s} {ch['generations']:5d} generations, {ch['steps']:11,d} control steps, "

@@ -295,6 +295,16 @@ def _tables(root, conds, measurement=None):
     return dsm.dataset_tables(conds, list(conds), data, conv, measurement)
 
 
+def _efficiency_benchmark():
+    """benchmarks/study_efficiency.py as a module."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "study_efficiency", Path(__file__).resolve().parents[1] / "benchmarks" / "study_efficiency.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    return bench
+
+
 def test_physics_floor_efficiency_formula():
     from reflexlib.datasets import physics_floor_efficiency as eff
     assert eff(6500, 1e-3, 48.0, 2) == pytest.approx(6.5 / 96)
@@ -304,13 +314,8 @@ def test_physics_floor_efficiency_formula():
 def test_dataset_timing_and_efficiency_on_a_chain_folder(study):
     """Trials 16 / 8 / 6 of 30, the longest chain (normal 2 up) 90 s: 2-core wall equivalents
     48 / 24 / 18 s; efficiency = steps × c_step / (wall equivalent × cores)."""
-    import importlib.util
     root, conds = study
-    spec = importlib.util.spec_from_file_location(
-        "study_efficiency", Path(__file__).resolve().parents[1] / "benchmarks" / "study_efficiency.py")
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
-    m = bench.efficiency(root, 1e-3, 2)                      # what --json writes, c_step given
+    m = _efficiency_benchmark().efficiency(root, 1e-3, 2)                      # what --json writes, c_step given
     assert m["wall_s"] == 90.0 and m["efficiency"] == pytest.approx(18.6 / 180)
     s = _tables(root, conds, m)[0].set_index(["condition", "dataset"])
     assert s["n_trials"].tolist() == [16, 8, 6]
@@ -328,6 +333,41 @@ def test_dataset_timing_and_efficiency_on_a_chain_folder(study):
     none = _tables(root, conds)[0]                           # no measurement: not measured
     assert none["efficiency"].isna().all() and none["c_step_us"].isna().all()
     assert none["wall_equivalent_s"].tolist() == pytest.approx([48.0, 24.0, 18.0])
+
+
+def test_search_step_cost_runs_the_next_generation_of_each_unfinished_chain(tmp_path):
+    """The trials are the chain's next ones: asked of the checkpointed CMA-ES (whose generator
+    is saved with it, so every call gives the same), with the chain's target, setup and noise
+    seeds; the checkpoint is left as it was, and a finished chain gives none."""
+    import pickle
+    from reflexlib import params as P
+    from reflexlib.search import ChainSettings, _es_seed, _noise_seed, ask_in_bounds, new_strategy
+    from reflexlib.trial import Setup, evaluate
+    bench = _efficiency_benchmark()
+    s = ChainSettings(targets=(1.3, 1.4), generations=3, popsize=6, mu=3, seed=4, chain="up",
+                      setup=Setup(T=250, noise_start=100))
+    es = new_strategy(s.setup.start_mean, s, _es_seed(s, 0))
+    for chain, complete in (("up", False), ("down", True)):
+        ck = tmp_path / "normal" / "chains" / f"seed4_{chain}" / "checkpoint.pkl"
+        ck.parent.mkdir(parents=True)
+        ck.write_bytes(pickle.dumps(dict(settings=s.identity(), k=1, gen=2, es=es, complete=complete)))
+    before = (tmp_path / "normal/chains/seed4_up/checkpoint.pkl").read_bytes()
+    jobs = bench.search_generations(tmp_path, 3)
+    assert [j[0] for j in jobs] == ["normal/chains/seed4_up"] * 3
+    assert all(j[2] == 1.4 and j[3] == s.setup for j in jobs)
+    assert [j[4].entropy for j in jobs] == [_noise_seed(4, 1.4, 2, i).entropy for i in range(3)]
+    X = np.array([j[1] for j in jobs])
+    assert ((X >= P.BOUNDS[:, 0]) & (X <= P.BOUNDS[:, 1])).all() and len(np.unique(X, axis=0)) == 3
+    assert np.array_equal(X, [j[1] for j in bench.search_generations(tmp_path, 3)])
+    assert np.array_equal(X, ask_in_bounds(es)[0][:3])      # the generation the chain would ask
+    assert (tmp_path / "normal/chains/seed4_up/checkpoint.pkl").read_bytes() == before
+    m = bench.search_step_cost(tmp_path, 2, 1)
+    steps = sum(evaluate(x, v, setup=u, noise_seed=n).steps for _, x, v, u, n in jobs[:2])
+    assert (m["search_trials"], m["search_steps"]) == (2, steps)
+    assert m["search_over_floor"] == pytest.approx(m["c_search_step_s"] / m["c_step_s"]) and m["c_step_s"] > 0
+    (tmp_path / "normal/chains/seed4_up/checkpoint.pkl").unlink()
+    with pytest.raises(SystemExit, match="no unfinished chain"):
+        bench.search_generations(tmp_path, 3)
 
 
 def test_the_measurement_is_read_from_the_results_folder(study):
