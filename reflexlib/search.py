@@ -81,7 +81,8 @@ from .trial import Setup, evaluate
 
 __all__ = ["ChainSettings", "run_chain", "chain_targets", "speed_targets", "carry_over", "sampling_covariance",
            "DATASET_COLUMNS", "ChainError", "CheckpointMismatch", "ChainDamaged", "ChainLocked",
-           "read_dataset", "new_strategy", "cma_strategy", "ask_in_bounds", "injected", "MAX_REDRAWS", "INJECT_START",
+           "read_dataset", "new_strategy", "cma_strategy", "ask_in_bounds", "injected", "MAX_REDRAWS", "MIN_POPSIZE",
+           "INJECT_START",
            "chain_lock", "load_checkpoint", "verify_parts", "start_chain", "finish_target", "chain_status",
            "finish_chain"]
 
@@ -92,6 +93,9 @@ DATASET_COLUMNS = (list(P.NAMES) + ["speed", "cot", "cost", "distance", "target"
 CHECKPOINT_VERSION = 4
 #: Draws per candidate before the bounds are enforced by clipping (protocol.md §1).
 MAX_REDRAWS = 100
+#: The smallest λ a chain or start search takes: pycma's update needs 3 told candidates once
+#: mirrored sampling is off (:func:`cma_strategy`).
+MIN_POPSIZE = 3
 #: Generations of the first target whose trial 0 is the start mean, per published chain (§1).
 INJECT_START = {"up": 2, "down": 3}
 
@@ -139,8 +143,9 @@ class ChainSettings:
         object.__setattr__(self, "targets", t)
         if self.generations < 1:
             raise ValueError(f"generations must be >= 1, got {self.generations}")
-        if self.popsize < 2 or not (1 <= self.mu <= self.popsize):
-            raise ValueError(f"need popsize >= 2 and 1 <= mu <= popsize, got {self.popsize}, {self.mu}")
+        if self.popsize < MIN_POPSIZE or not (1 <= self.mu <= self.popsize):
+            raise ValueError(f"need popsize >= {MIN_POPSIZE} (pycma's update without mirrored "
+                             f"sampling) and 1 <= mu <= popsize, got {self.popsize}, {self.mu}")
         if not self.sigma0 > 0 or not self.cov_factor > 0:
             raise ValueError("sigma0 and cov_factor must be > 0")
         if self.inject_start is None:
@@ -182,9 +187,13 @@ def new_strategy(mean, settings: ChainSettings, seed: int) -> cma.CMAEvolutionSt
 
 def cma_strategy(mean, stds, sigma0: float, popsize: int, mu: int, seed: int) -> cma.CMAEvolutionStrategy:
     """pycma at ``mean`` with start stds ``stds``, σ0, λ, μ, no bounds, no stopping rule and its
-    own RandomState seeded with ``seed`` (the sampler conventions of :func:`new_strategy`)."""
+    own RandomState seeded with ``seed`` (the sampler conventions of :func:`new_strategy`).
+
+    Mirrored sampling is off: :func:`ask_in_bounds` asks one candidate at a time, which pycma's
+    mirrors (its default below λ = 6) cannot serve. At λ >= 6 this is pycma's default, so the
+    paper's λ = 20 samples the same bits; pycma's update then needs λ >= :data:`MIN_POPSIZE`."""
     opts = {"popsize": popsize, "CMA_mu": mu, "CMA_stds": stds, "seed": np.nan,
-            "randn": np.random.RandomState(seed).randn,
+            "randn": np.random.RandomState(seed).randn, "CMA_mirrors": 0,
             "verbose": -9, "verb_disp": 0, "verb_log": 0, "maxiter": np.inf, "tolfun": 0,
             "tolfunhist": 0, "tolflatfitness": np.inf, "tolx": 0, "tolstagnation": np.inf}
     return cma.CMAEvolutionStrategy(np.asarray(mean, float).tolist(), sigma0, opts)

@@ -53,7 +53,7 @@ from . import params as P
 from .controller import DELAYS
 from .model import BODIES
 from .parallel import process_pool
-from .search import ask_in_bounds, cma_strategy
+from .search import MIN_POPSIZE, ask_in_bounds, cma_strategy
 from .trial import Setup, TrialResult, evaluate
 
 __all__ = ["StartSettings", "StartResult", "StartNotFound", "find_start", "nearest_start",
@@ -84,7 +84,7 @@ class StartSettings:
         if not isinstance(self.setup, Setup):
             raise TypeError(f"StartSettings.setup must be a reflexlib.trial.Setup, got {type(self.setup).__name__}")
         P.check_number(self.target, "StartSettings.target", 0, unit=" m/s")
-        for k, low in (("generations", 0), ("popsize", 2), ("mu", 1), ("checks", 1), ("need", 1)):
+        for k, low in (("generations", 0), ("popsize", MIN_POPSIZE), ("mu", 1), ("checks", 1), ("need", 1)):
             v = getattr(self, k)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
                 raise ValueError(f"StartSettings.{k} must be a whole number >= {low}, got {v!r}")

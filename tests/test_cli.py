@@ -14,7 +14,7 @@ import pytest
 from reflexlib.cli import main
 
 PUBLISHED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "published"
-TINY = ["--generations", "1", "--popsize", "2", "--mu", "1", "--steps", "5", "--workers", "1"]
+TINY = ["--generations", "1", "--popsize", "3", "--mu", "1", "--steps", "5", "--workers", "1"]
 
 
 def run(argv, capsys):

@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 from reflexlib import params as P
-from reflexlib.search import (DATASET_COLUMNS, MAX_REDRAWS, ChainSettings, CheckpointMismatch,
+from reflexlib.search import (DATASET_COLUMNS, MAX_REDRAWS, MIN_POPSIZE, ChainSettings, CheckpointMismatch,
                               _es_seed, _noise_seed, ask_in_bounds, read_dataset, carry_over, chain_targets,
                               new_strategy, run_chain, sampling_covariance)
 from reflexlib.trial import Setup, evaluate
@@ -132,10 +132,21 @@ def test_start_covariance_is_diag_of_variances():
 
 
 @pytest.mark.parametrize("bad", [dict(targets=()), dict(generations=0), dict(mu=7, popsize=6),
-                                 dict(targets=(-1.0,)), dict(sigma0=0)])
+                                 dict(targets=(-1.0,)), dict(sigma0=0), dict(popsize=2, mu=1)])
 def test_bad_chain_settings(bad):
     with pytest.raises(ValueError):
         ChainSettings(**{**TINY, **bad})
+
+
+@pytest.mark.parametrize("lam", [3, 5])
+def test_small_populations_run_past_their_first_generation(tmp_path, lam):
+    """Below λ = 6 pycma would mirror its samples by default, which one-at-a-time asking cannot
+    serve ("Found unused injected direction/solutions" in generation 2); mirrors are off."""
+    s = ChainSettings(**{**TINY, "popsize": lam, "mu": 1, "generations": 2, "targets": (1.3,)})
+    run_chain(s, tmp_path / "c", workers=1, stream=open(os.devnull, "w"))
+    assert len(pd.read_csv(tmp_path / "c" / "convergence.csv")) == 2
+    with pytest.raises(ValueError, match=f"popsize >= {MIN_POPSIZE}"):
+        ChainSettings(**{**TINY, "popsize": MIN_POPSIZE - 1, "mu": 1})
 
 
 def _descendants(pid):

@@ -133,7 +133,7 @@ properties:
       at the mean of its two first chain targets, with the condition's trials
     properties:
       generations: {type: integer, minimum: 0, default: 200, description: "the budget: CMA-ES generations of popsize trials (a body scaled by 1.1 needed 166)"}
-      popsize: {type: integer, minimum: 2, default: 20}
+      popsize: {type: integer, minimum: 3, default: 20, description: "CMA-ES λ (reflexlib.search.MIN_POPSIZE)"}
       mu: {type: integer, minimum: 1, default: 10}
       sigma0: {type: number, exclusiveMinimum: 0, default: 0.1}
       seed: {type: integer, minimum: 0, default: 1}
@@ -205,7 +205,7 @@ $defs:
           down: {type: array, items: {$ref: "#/$defs/speed"}, minItems: 2, maxItems: 2, default: [1.2, 0.4]}
           step: {type: number, exclusiveMinimum: 0, default: 0.1, description: "must divide each span; at most 100 targets per chain"}
       generations: {type: integer, minimum: 1, default: 300}
-      popsize: {type: integer, minimum: 2, default: 20}
+      popsize: {type: integer, minimum: 3, default: 20, description: "CMA-ES λ (reflexlib.search.MIN_POPSIZE)"}
       mu: {type: integer, minimum: 1, default: 10}
       sigma0: {type: number, exclusiveMinimum: 0, default: 0.1}
       trial_steps: {type: integer, minimum: 1, default: 5000}
