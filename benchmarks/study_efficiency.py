@@ -5,6 +5,7 @@ steps the chains simulated, over the wall time the chains took.
     python benchmarks/study_efficiency.py results --window 600 [--pause-pgid PGID]
     python benchmarks/study_efficiency.py results --json results/benchmarks/study_efficiency.json
     python benchmarks/study_efficiency.py results --window 600 --pause-pgid PGID --search-trials 10
+    python benchmarks/study_efficiency.py results --window 1800 --pause-pgid PGID --floor-samples 12
 
 The JSON (the committed measurement the dataset tables of notebook 01 read, reflexlib.datasets)
 holds the step cost ``c_step_s``, ``cores``, the wall and efficiency, each chain's generations,
@@ -31,6 +32,11 @@ alone; to measure the step cost without the study competing for the cores, pause
 few seconds it takes (``kill -STOP`` / ``kill -CONT`` of its process group; the generation in
 progress then counts the pause, which ``--exclude-seconds`` can subtract).
 
+The floor of this shared host drifts by tens of percent within an hour, so a floor timed before
+the window may not be the window's: ``--floor-samples K`` times it K times spread through the
+window instead (the study stopped for each replay, about a second; the pauses are left out of the
+wall) and takes their median.
+
 The replay floor is a walking gait, but a search's trials also stumble and fall, and a body with
 more contacts costs more per step. ``--search-trials N`` measures that too
 (:func:`search_step_cost`): N trials of each unfinished chain's next generation, run here one by
@@ -53,6 +59,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from reflexlib.bench import _walking_state, recorded_controls, replay_floor
@@ -104,15 +111,41 @@ def finished_steps(results) -> dict:
             for c in sorted(Path(results).glob("*/chains/*/convergence.csv"))}
 
 
-def window_efficiency(results, c_step: float, cores: int, window: float) -> dict:
-    """The study's efficiency over the next ``window`` seconds (see the module's docstring)."""
+def window_efficiency(results, c_step: float, cores: int, window: float, *,
+                      pgid: int | None = None, floor_samples: int = 0) -> dict:
+    """The study's efficiency over the next ``window`` seconds (see the module's docstring).
+
+    With ``floor_samples`` k > 0 and the study's process group ``pgid``, the step cost is timed
+    k times within the window instead (one replay each, at the middle of each k-th of it, the
+    study stopped meanwhile; the pauses are left out of the wall), and ``c_step`` is their
+    median: the floor as the host was while the study ran, not a minute before it.
+    """
+    if floor_samples and pgid is None:
+        raise SystemExit("floor samples within the window stop the study: give --pause-pgid")
+    if floor_samples:
+        w, _ = _walking_state()
+        controls = recorded_controls(w)
+        replay_floor(w, controls)                   # compile / load the numba cache first
+    samples, stopped = [], 0.0
     before, t0 = finished_steps(results), time.monotonic()
-    time.sleep(window)
-    after, wall = finished_steps(results), time.monotonic() - t0
+    if floor_samples:
+        for _ in range(floor_samples):
+            time.sleep(window / floor_samples / 2)
+            t = time.monotonic()
+            samples.append(paused(pgid, replay_floor, w, controls) / len(controls))
+            stopped += time.monotonic() - t
+            time.sleep(window / floor_samples / 2)
+        c_step = statistics.median(samples)
+    else:
+        time.sleep(window)
+    after, wall = finished_steps(results), time.monotonic() - t0 - stopped
     steps = {k: after[k] - before.get(k, 0) for k in after}
-    return dict(c_step_s=c_step, cores=cores, wall_s=wall, physics_s=sum(steps.values()) * c_step,
-                efficiency=physics_floor_efficiency(sum(steps.values()), c_step, wall, cores),
-                window_steps=steps)
+    out = dict(c_step_s=c_step, cores=cores, wall_s=wall, physics_s=sum(steps.values()) * c_step,
+               efficiency=physics_floor_efficiency(sum(steps.values()), c_step, wall, cores),
+               window_steps=steps)
+    if floor_samples:
+        out.update(floor_samples_s=samples, stopped_s=stopped)
+    return out
 
 
 def search_generations(results, trials: int) -> list:
@@ -141,26 +174,43 @@ def search_step_cost(results, trials: int, repeats: int) -> dict:
     """The cost of one control step of the search's own trials against the replay floor.
 
     The replay floor is a walking gait; a search's trials also stumble and fall, with more
-    contacts per step. Each repeat times the replay floor, then the trials of
-    :func:`search_generations` one after the other in this process, as a chain with one worker
-    evaluates them (controller, energy and noise included; ``reflexlib bench`` finds their
-    overhead within the noise of this machine). Medians over ``repeats``; the trials are the same
-    in each repeat, so their control steps are too.
+    contacts per step. The trials of :func:`search_generations` run one after the other in this
+    process, as a chain with one worker evaluates them (controller, energy and noise included;
+    ``reflexlib bench`` finds their overhead within the noise of this machine), a chain's block
+    at a time, with the replay floor timed before and after each block: a block's floor is the
+    mean of the two, so the ratio follows a host whose speed drifts within seconds. Per repeat,
+    ``Σ block seconds / Σ block steps × block floor``; ``search_over_floor`` is the median over
+    ``repeats``, ``search_over_floor_range`` the smallest and largest, ``floor_step_s`` the
+    median floor. The trials are the same in each repeat, so their control steps are too.
     """
     jobs = search_generations(results, trials)
+    blocks = [[j for j in jobs if j[0] == name] for name in dict.fromkeys(j[0] for j in jobs)]
     w, _ = _walking_state()
     controls = recorded_controls(w)
-    replay_floor(w, controls)                       # compile / load the numba caches
+
+    def floor():
+        return replay_floor(w, controls) / len(controls)
+
+    floor()                                          # compile / load the numba caches
     evaluate(jobs[0][1], jobs[0][2], setup=jobs[0][3], noise_seed=jobs[0][4])
-    floor, search, steps = [], [], 0
+    floors, ratios, costs = [], [], []
     for _ in range(repeats):
-        floor.append(replay_floor(w, controls) / len(controls))
-        t, steps = time.perf_counter(), 0
-        for _, x, target, setup, seedseq in jobs:
-            steps += evaluate(x, target, setup=setup, noise_seed=seedseq).steps
-        search.append((time.perf_counter() - t) / steps)
-    c_floor, c_search = statistics.median(floor), statistics.median(search)
-    return dict(c_step_s=c_floor, c_search_step_s=c_search, search_over_floor=c_search / c_floor,
+        f = [floor()]
+        seconds, steps, physics = 0.0, 0, 0.0
+        for block in blocks:
+            t, n = time.perf_counter(), 0
+            for _, x, target, setup, seedseq in block:
+                n += evaluate(x, target, setup=setup, noise_seed=seedseq).steps
+            seconds += time.perf_counter() - t
+            f.append(floor())
+            steps += n
+            physics += n * (f[-2] + f[-1]) / 2
+        floors += f
+        ratios.append(seconds / physics)
+        costs.append(seconds / steps)
+    return dict(floor_step_s=statistics.median(floors), c_search_step_s=statistics.median(costs),
+                search_over_floor=statistics.median(ratios),
+                search_over_floor_range=[min(ratios), max(ratios)],
                 search_trials=len(jobs), search_steps=steps)
 
 
@@ -184,6 +234,9 @@ def main(argv=None) -> int:
     ap.add_argument("--window", type=float, help="measure the next WINDOW seconds of the study")
     ap.add_argument("--pause-pgid", type=int, help="stop this process group while the step cost "
                     "is measured")
+    ap.add_argument("--floor-samples", type=int, default=0, metavar="K",
+                    help="with --window and --pause-pgid: time the floor K times within the window "
+                    "(the study stopped for each) and use their median")
     ap.add_argument("--search-trials", type=int, metavar="N",
                     help="also measure the step cost of N trials of each unfinished chain's next "
                     "generation (search_step_cost) and split the efficiency by it")
@@ -193,18 +246,25 @@ def main(argv=None) -> int:
     search = {}
     if a.search_trials:
         search = paused(a.pause_pgid, search_step_cost, a.results, a.search_trials, a.repeats)
-        c = search["c_step_s"]
+        c = search["floor_step_s"]
     else:
         c = paused(a.pause_pgid, control_step_cost, a.repeats)
     meta = dict(measured=machine(), repeats=a.repeats, paused=a.pause_pgid is not None)
     if search:
         print(f"search trials: {search['search_trials']} ({search['search_steps']:,d} control steps), "
               f"{search['c_search_step_s'] * 1e6:.1f} µs per control step, "
-              f"{search['search_over_floor']:.3f} × the replay floor")
+              f"{search['search_over_floor']:.3f} × the replay floor "
+              f"(repeats {search['search_over_floor_range'][0]:.3f}–{search['search_over_floor_range'][1]:.3f})")
     if a.window:
-        res = window_efficiency(a.results, c, a.cores, a.window)
+        res = window_efficiency(a.results, c, a.cores, a.window, pgid=a.pause_pgid,
+                                floor_samples=a.floor_samples)
+        if a.floor_samples:
+            f = np.array(res["floor_samples_s"]) * 1e6
+            print(f"floor within the window: {len(f)} samples, {f.min():.1f}–{f.max():.1f} µs, "
+                  f"median {np.median(f):.1f} µs (the study stopped {res['stopped_s']:.0f} s in all)")
         if search:
             res = dict(res, **search, search_efficiency=res["efficiency"] * search["search_over_floor"])
+        c = res["c_step_s"]
         print(f"bare control step (4 mj_step, replay floor): {c * 1e6:.1f} µs")
         for name, n in res["window_steps"].items():
             print(f"{name:28s} {n:11,d} control steps in the window, physics {n * c:6.0f} s")

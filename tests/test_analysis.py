@@ -361,13 +361,35 @@ def test_search_step_cost_runs_the_next_generation_of_each_unfinished_chain(tmp_
     assert np.array_equal(X, [j[1] for j in bench.search_generations(tmp_path, 3)])
     assert np.array_equal(X, ask_in_bounds(es)[0][:3])      # the generation the chain would ask
     assert (tmp_path / "normal/chains/seed4_up/checkpoint.pkl").read_bytes() == before
-    m = bench.search_step_cost(tmp_path, 2, 1)
+    m = bench.search_step_cost(tmp_path, 2, 3)
     steps = sum(evaluate(x, v, setup=u, noise_seed=n).steps for _, x, v, u, n in jobs[:2])
     assert (m["search_trials"], m["search_steps"]) == (2, steps)
-    assert m["search_over_floor"] == pytest.approx(m["c_search_step_s"] / m["c_step_s"]) and m["c_step_s"] > 0
+    lo, hi = m["search_over_floor_range"]
+    assert 0 < lo <= m["search_over_floor"] <= hi and m["floor_step_s"] > 0 and m["c_search_step_s"] > 0
     (tmp_path / "normal/chains/seed4_up/checkpoint.pkl").unlink()
     with pytest.raises(SystemExit, match="no unfinished chain"):
         bench.search_generations(tmp_path, 3)
+
+
+def test_window_floor_sampled_with_the_study_stopped(study):
+    """--floor-samples: the floor is timed K times within the window with the study's process
+    group stopped, the pauses are left out of the wall, and the group runs again afterwards."""
+    import subprocess
+    root, _ = study
+    bench = _efficiency_benchmark()
+    with pytest.raises(SystemExit, match="--pause-pgid"):
+        bench.window_efficiency(root, 1e-3, 2, 1.0, floor_samples=2)
+    study_proc = subprocess.Popen(["sleep", "60"], start_new_session=True)
+    try:
+        m = bench.window_efficiency(root, 1e-3, 2, 2.0, pgid=study_proc.pid, floor_samples=2)
+        state = Path(f"/proc/{study_proc.pid}/stat").read_text().split()[2]
+    finally:
+        study_proc.kill()
+    assert len(m["floor_samples_s"]) == 2 and m["c_step_s"] == pytest.approx(np.median(m["floor_samples_s"]))
+    assert 1e-5 < m["c_step_s"] < 1e-2 and m["stopped_s"] > 0
+    assert m["wall_s"] == pytest.approx(2.0, abs=0.3)          # the window without its pauses
+    assert m["window_steps"] and set(m["window_steps"].values()) == {0} and m["efficiency"] == 0
+    assert state != "T"                                           # continued after the last sample
 
 
 def test_the_measurement_is_read_from_the_results_folder(study):
