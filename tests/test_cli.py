@@ -98,9 +98,13 @@ def test_ctrl_c_in_a_chain_is_one_line_and_it_resumes(tmp_path):
                          # a runner started with `cmd &` (nohup, CI) ignores SIGINT, and children
                          # inherit that: give the chain the default Ctrl-C of a terminal
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    deadline = time.time() + 120
-    while time.time() < deadline and not (tmp_path / "convergence.csv").exists():
+    # a fresh clone compiles the trial loop first (numba), slow on a loaded machine: wait for the
+    # first generation before the Ctrl-C that this test is about
+    deadline = time.time() + 900
+    while time.time() < deadline and not (tmp_path / "convergence.csv").exists() and p.poll() is None:
         time.sleep(0.05)
+    assert (tmp_path / "convergence.csv").exists(), "no generation finished: " + (
+        p.stderr.read() if p.poll() is not None else "still none after 900 s")
     os.killpg(p.pid, signal.SIGINT)              # what Ctrl-C in a terminal does
     err = p.communicate(timeout=60)[1]
     lines = [x for x in err.splitlines() if not x.startswith("target ")]
