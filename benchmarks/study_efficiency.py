@@ -68,12 +68,22 @@ from reflexlib.search import _noise_seed, ask_in_bounds
 from reflexlib.trial import Setup, evaluate
 
 
-def control_step_cost(repeats: int = 5) -> float:
-    """Median seconds of one control step's physics (4 mj_step), by the replay floor."""
+def floor_timer():
+    """A function timing one replay of the floor: seconds per control step (4 mj_step), the
+    numba cache already loaded."""
     w, _ = _walking_state()
     controls = recorded_controls(w)
     replay_floor(w, controls)                       # compile / load the numba cache
-    return statistics.median(replay_floor(w, controls) for _ in range(repeats)) / len(controls)
+
+    def time_one() -> float:
+        return replay_floor(w, controls) / len(controls)
+    return time_one
+
+
+def control_step_cost(repeats: int = 5) -> float:
+    """Median seconds of one control step's physics (4 mj_step), by the replay floor."""
+    floor = floor_timer()
+    return statistics.median(floor() for _ in range(repeats))
 
 
 def machine() -> dict:
@@ -111,7 +121,7 @@ def finished_steps(results) -> dict:
             for c in sorted(Path(results).glob("*/chains/*/convergence.csv"))}
 
 
-def window_efficiency(results, c_step: float, cores: int, window: float, *,
+def window_efficiency(results, c_step: float | None, cores: int, window: float, *,
                       pgid: int | None = None, floor_samples: int = 0) -> dict:
     """The study's efficiency over the next ``window`` seconds (see the module's docstring).
 
@@ -122,17 +132,14 @@ def window_efficiency(results, c_step: float, cores: int, window: float, *,
     """
     if floor_samples and pgid is None:
         raise SystemExit("floor samples within the window stop the study: give --pause-pgid")
-    if floor_samples:
-        w, _ = _walking_state()
-        controls = recorded_controls(w)
-        replay_floor(w, controls)                   # compile / load the numba cache first
+    floor = floor_timer() if floor_samples else None
     samples, stopped = [], 0.0
     before, t0 = finished_steps(results), time.monotonic()
     if floor_samples:
         for _ in range(floor_samples):
             time.sleep(window / floor_samples / 2)
             t = time.monotonic()
-            samples.append(paused(pgid, replay_floor, w, controls) / len(controls))
+            samples.append(paused(pgid, floor))
             stopped += time.monotonic() - t
             time.sleep(window / floor_samples / 2)
         c_step = statistics.median(samples)
@@ -185,13 +192,7 @@ def search_step_cost(results, trials: int, repeats: int) -> dict:
     """
     jobs = search_generations(results, trials)
     blocks = [[j for j in jobs if j[0] == name] for name in dict.fromkeys(j[0] for j in jobs)]
-    w, _ = _walking_state()
-    controls = recorded_controls(w)
-
-    def floor():
-        return replay_floor(w, controls) / len(controls)
-
-    floor()                                          # compile / load the numba caches
+    floor = floor_timer()
     evaluate(jobs[0][1], jobs[0][2], setup=jobs[0][3], noise_seed=jobs[0][4])
     floors, ratios, costs = [], [], []
     for _ in range(repeats):
@@ -247,6 +248,8 @@ def main(argv=None) -> int:
     if a.search_trials:
         search = paused(a.pause_pgid, search_step_cost, a.results, a.search_trials, a.repeats)
         c = search["floor_step_s"]
+    elif a.window and a.floor_samples:
+        c = None                                     # timed within the window instead
     else:
         c = paused(a.pause_pgid, control_step_cost, a.repeats)
     meta = dict(measured=machine(), repeats=a.repeats, paused=a.pause_pgid is not None)
