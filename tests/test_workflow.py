@@ -251,6 +251,7 @@ def test_a_stopped_run_resumes_with_the_plain_command(snakemake, checkout, tmp_p
     os.killpg(p.pid, signal.SIGINT)                       # Ctrl-C in the terminal
     p.communicate(timeout=120)
     assert not Path(target).exists(), "the chain finished before it was stopped"
+    assert len(pd.read_csv(conv)) >= 2, "the stop lost the chain's convergence log"
     r = subprocess.run(args, cwd=checkout, capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stderr[-3000:]
     log = (Path(target).parent / "chain.log").read_text()

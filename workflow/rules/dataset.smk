@@ -8,9 +8,12 @@ rule chain:
         recorded=chain_recorded_settings,
     output:
         # the rows stay in the chain's parts/ (stored once, in git for the study); summary.json
-        # lists them with their hashes, and both files are written again by a rerun
+        # lists them with their hashes and is written again by a rerun. The chain's
+        # convergence.csv is deliberately not declared: Snakemake deletes a job's declared
+        # outputs when it starts and again when it is stopped, and that log is the record of
+        # every finished generation (the chain writes it from its checkpoint; readers go
+        # through summary.json, written after it).
         summary=f"{CHAIN}/summary.json",
-        convergence=f"{CHAIN}/convergence.csv",
     log:
         f"{R}/logs/chain_{{cond}}_seed{{seed}}_{{direction}}.log",
     benchmark:

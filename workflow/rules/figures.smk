@@ -47,8 +47,9 @@ rule nb_dataset:
     input:
         cfg=f"{R}/config.json",
         data=lambda w: [f"{R}/{c}/datasets/seed{s}.parquet" for c in SEARCHED for s in seeds(c)],
-        conv=lambda w: [f"{R}/{c}/chains/seed{s}_{d}/convergence.csv" for c in SEARCHED for s in seeds(c)
-                        for d in ("up", "down")],
+        # each chain's summary.json: written after its convergence.csv, which the notebook reads
+        chains=lambda w: [f"{R}/{c}/chains/seed{s}_{d}/summary.json" for c in SEARCHED for s in seeds(c)
+                          for d in ("up", "down")],
         # the committed step-cost measurement of the efficiency column, once there is one
         efficiency=lambda w: [p] if os.path.exists(p := f"{R}/benchmarks/study_efficiency.json") else [],
     output:
