@@ -231,8 +231,11 @@ def test_forced_rerun_of_a_finished_chain_keeps_its_dataset(snakemake, tmp_path)
 
 @pytest.mark.workflow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="signals to a process group")
-def test_a_stopped_run_resumes_with_the_plain_command(snakemake, checkout, tmp_path):
-    """The README's stop and resume: Ctrl-C during a chain, then the same command again."""
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "kill"])
+def test_a_stopped_run_resumes_with_the_plain_command(snakemake, checkout, tmp_path, stop):
+    """The README's stop and resume: Ctrl-C in the terminal, or `kill -TERM -- -PGID` (the
+    background study's stop, where nohup ignores SIGINT) during a chain, then the same command
+    again. Snakemake deletes a stopped job's declared outputs; the convergence log must survive."""
     target = SMOKE_CHAIN.format(out=tmp_path)
     longer = tmp_path / "longer.yaml"                     # long enough to be stopped in the middle
     longer.write_text("conditions:\n  normal:\n    generations: 12\n")
@@ -248,14 +251,16 @@ def test_a_stopped_run_resumes_with_the_plain_command(snakemake, checkout, tmp_p
     while time.time() < deadline and p.poll() is None and not (conv.exists() and len(pd.read_csv(conv)) >= 2):
         time.sleep(0.1)
     assert p.poll() is None, p.communicate()[1][-3000:]
-    os.killpg(p.pid, signal.SIGINT)                       # Ctrl-C in the terminal
+    os.killpg(p.pid, stop)
     p.communicate(timeout=120)
     assert not Path(target).exists(), "the chain finished before it was stopped"
-    assert len(pd.read_csv(conv)) >= 2, "the stop lost the chain's convergence log"
+    assert conv.exists() and len(pd.read_csv(conv)) >= 2, "the stop lost the chain's convergence log"
     r = subprocess.run(args, cwd=checkout, capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stderr[-3000:]
     log = (Path(target).parent / "chain.log").read_text()
-    assert "interrupted" in log and "resumed at target" in log
+    assert "resumed at target" in log
+    if stop == signal.SIGINT:                             # SIGTERM ends Python without a word
+        assert "interrupted" in log
     job_log = (tmp_path / "logs" / "chain_normal_seed1_up.log").read_text()
     assert job_log.startswith(log.split("interrupted")[0])   # the job's log keeps the history
 
