@@ -622,7 +622,9 @@ def check_tracking(tables, ctx):
             parts.append(f"({name}) {r['status']} at {float(r['walked_s']):.1f} s")
             continue
         walked += 1
-        parts.append(f"({name}) RMS {float(r['rms_error']):.3f} m/s, lag {float(r['lag_s']):.3f} s")
+        retried = (f" (retry, attempt {int(r['attempts'])})"
+                   if "attempts" in r and pd.notna(r["attempts"]) and int(r["attempts"]) > 1 else "")
+        parts.append(f"({name}) RMS {float(r['rms_error']):.3f} m/s, lag {float(r['lag_s']):.3f} s{retried}")
         good += abs(r["rms_error"] - rms0) <= TRACK_RMS_TOL and abs(r["lag_s"] - lag0) <= TRACK_LAG_TOL
     ours, tol = "; ".join(parts), f"RMS ± {TRACK_RMS_TOL} m/s, lag ± {TRACK_LAG_TOL} s"
     if good == len(PAPER_TRACKING):

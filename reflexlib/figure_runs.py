@@ -6,7 +6,8 @@ The notebooks only plot: the workflow's rule ``figure_traces`` runs these gaits 
 reruns no simulation. The runs of the figure condition's first dataset:
 
 * ``gait_<v>``: the A = 1 modulator's generated gait at each ``figures.fig8_speeds`` v (Figs 7, 8);
-* ``speed_control_A``, ``speed_control_B``: Fig 9's schedules, when ``figures.speed_control``;
+* ``speed_control_A``, ``speed_control_B``: Fig 9's schedules, when ``figures.speed_control``
+  (with the shifted-window retry of the generated gaits);
 * ``fig15_A1``, ``fig15_circuits12``, ``fig15_Amax``: the generated gaits at ``figures.fig15_speed``
   of the A = 1 modulator, of it with circuits 1 and 2 taken from the largest A, and of the
   largest A's (Figs 15-17).
@@ -52,7 +53,8 @@ def figure_runs(cond, modulators: dict, figures: dict, *, progress=None) -> dict
                  "fig15_Amax": (generated_gait, top, v15)})
     out = {}
     for name, (run, mod, arg) in jobs.items():
-        out[name] = run(mod, arg, trace=True, **kw) if run is generated_gait else run(mod, arg, **kw)
+        # Fig 9's schedules get the generated gaits' shifted-window retry (gait.speed_control)
+        out[name] = run(mod, arg, trace=True, **kw) if run is generated_gait else run(mod, arg, retry=True, **kw)
         if progress:
             progress(name)
     return out

@@ -51,7 +51,7 @@ class GaitProtocol:
     ``retries``: how many shifted re-runs a generated gait that falls gets (0: the single
     deterministic run at r = 0); ``offset_range``: r ~ U(−offset_range, offset_range) m;
     ``seed``: the protocol seed the offsets derive from (:func:`retry_offset`). Speed control
-    is not retried.
+    is retried only when asked (``speed_control(..., retry=True)``, Fig 9's runs).
     """
 
     start_target: float = 1.251     # m/s, target while the reference gait walks
@@ -354,13 +354,22 @@ SPEED_CONTROL_B = Schedule(((8, 1.2), (8, 0.8), (8, 1.0), (8, 1.5), (8, 1.3)))
 def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, *,
                   setup: Setup | None = None, protocol: GaitProtocol | None = None,
                   reference=None, follow_from: int | None = None,
-                  at_strike: bool = False) -> GaitResult:
+                  at_strike: bool = False, retry: bool = False) -> GaitResult:
     """Walk a target schedule with ``modulator`` and return the result with its trace.
 
     The reference gait walks until ``protocol.switch_x``; the schedule's time starts there, its
     commanded speed passes through the same 0.005 m/s per 10 steps ramp as a generated gait, and
     the run ends when the schedule does (``steady`` = it did not fall). ``schedule`` is a
     :class:`Schedule` or the commanded speed per control step.
+
+    ``retry``: a run that falls is re-run with the generated gait's shifted window (protocol.md
+    §3's retry, our extension to speed control): the switch at ``switch_x`` + r, r from
+    :func:`retry_offset` at the schedule's first speed, attempts 1 … ``protocol.retries``; the
+    first run that finishes the schedule is reported (``offset``, ``attempts``), else the r = 0
+    run. The published Fig 9 walks both schedules; with the paper's own normal-1 modulator
+    schedule (a), which starts at 0.75 m/s (where the published gaits too needed the retry),
+    falls at r = 0 and walks at attempt 2. Off by default, so the transitions study, which
+    counts falls, is unchanged.
 
     ``follow_from`` (control steps after the switch) and ``at_strike`` are the transitions
     study's options of :func:`run_gait`: from that step on the target is the command itself (no
@@ -384,11 +393,18 @@ def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, 
     elif not 0 <= follow_from < len(cmd):
         raise ValueError(f"follow_from must be a control step of the schedule (0 … {len(cmd) - 1}), "
                          f"got {follow_from}")
-    status, speed, cot, x, steps, reason, df = _run(modulator, cmd, True, setup, prot,
-                                                    prot.max_steps + 2, reference,
-                                                    follow_from=follow_from, at_strike=at_strike)
-    return GaitResult(v_tar=float(cmd[-1]), steady=status == 2, speed=speed, cot=cot, distance=x,
-                      steps=steps, fell_reason=reason, trace=df)
+    first = None
+    for attempt in range(protocol.retries + 1 if retry else 1):
+        r = retry_offset(protocol, float(cmd[0]), attempt)
+        status, speed, cot, x, steps, reason, df = _run(modulator, cmd, True, setup, prot,
+                                                        prot.max_steps + 2, reference, r,
+                                                        follow_from=follow_from, at_strike=at_strike)
+        g = GaitResult(v_tar=float(cmd[-1]), steady=status == 2, speed=speed, cot=cot, distance=x,
+                       steps=steps, fell_reason=reason, trace=df, offset=r, attempts=attempt + 1)
+        if g.steady:
+            return g
+        first = g if first is None else first
+    return replace(first, attempts=attempt + 1)
 
 
 # ---- sweeps of many gaits, in parallel, with a cache ----------------------------------------------

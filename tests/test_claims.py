@@ -95,6 +95,14 @@ def test_the_papers_numbers_reproduce_every_claim():
     assert v.loc["robust_other_cost", "n"] == 2
 
 
+def test_a_retried_schedule_says_so():
+    t = paper_tables()
+    t["fig09_tracking"]["attempts"] = [3, 1]
+    v = by_key(verdicts(t))
+    assert v.loc["tracking", "verdict"] == REPRODUCED
+    assert v.loc["tracking", "ours"] == "(a) RMS 0.034 m/s, lag 0.250 s (retry, attempt 3); (b) RMS 0.028 m/s, lag 0.275 s"
+
+
 def test_not_reproduced():
     t = paper_tables()
     t["dataset_summary"]["n_walking"] = [10_000, 12_000, 9_000]

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from reflexlib import params as P
-from reflexlib.gait import (SPEED_CONTROL_B, GaitProtocol, Schedule, gait_sweep, generated_gait,
+from reflexlib.gait import (SPEED_CONTROL_A, SPEED_CONTROL_B, GaitProtocol, Schedule, gait_sweep, generated_gait,
                             retry_offset, speed_control)
 from reflexlib.pwls import Modulator
 from reflexlib.trace import QPOS_COLUMNS, TRACE_COLUMNS
@@ -115,6 +115,35 @@ def test_speed_control_follows_a_schedule():
 def test_fig9_schedule_b_walks_with_the_published_modulator():
     g = speed_control(Modulator.read_csv(published("modulator_normal1_A1.csv")), SPEED_CONTROL_B)
     assert g.steady, g.fell_reason
+
+
+@pytest.mark.slow
+def test_fig9_schedule_a_walks_with_the_retry():
+    """Schedule (a) starts at 0.75 m/s, where the published gaits fall at r = 0: so does speed
+    control; the generated gaits' shifted-window retry walks it to the end, as the paper's Fig 9."""
+    mod = Modulator.read_csv(published("modulator_normal1_A1.csv"))
+    plain = speed_control(mod, SPEED_CONTROL_A)
+    assert not plain.steady and plain.attempts == 1 and plain.offset == 0.0
+    g = speed_control(mod, SPEED_CONTROL_A, retry=True)
+    assert g.steady, g.fell_reason
+    assert g.attempts > 1 and g.offset == retry_offset(GaitProtocol(), 0.75, g.attempts - 1)
+    tr = g.trace
+    assert tr.time.iloc[-1] > SPEED_CONTROL_A.duration       # the whole schedule, after the switch
+
+
+def test_speed_control_retry_bookkeeping():
+    """A run that walks is the same with or without the retry; one that falls at every attempt
+    reports its r = 0 run with attempts = 1 + retries."""
+    sched = Schedule(((2, 1.2), (2, 1.25)))
+    a, b = speed_control(constant(), sched), speed_control(constant(), sched, retry=True)
+    assert a.steady and b.steady and b.attempts == 1 and b.offset == 0.0
+    pd.testing.assert_frame_equal(a.trace, b.trace)
+    prot = GaitProtocol(retries=2)
+    lame = constant(np.asarray(P.REFERENCE_GAIT) * 0.0)      # no reflexes at all: falls
+    plain = speed_control(lame, sched, protocol=prot)
+    g = speed_control(lame, sched, protocol=prot, retry=True)
+    assert not g.steady and g.attempts == 3 and g.offset == 0.0
+    assert g.distance == plain.distance and g.steps == plain.steps
 
 
 def test_gait_sweep_caches(tmp_path):
