@@ -38,6 +38,33 @@ def _numba_cache_dir() -> str:
     return _os.path.join(base, "reflexlib", "numba-" + _source_hash())
 
 
+#: The OpenBLAS kernels numpy's linear algebra runs on, pinned where the CPU has them (x86-64
+#: with AVX2 and FMA). pycma's sampling and covariance update and the PWLS fits go through
+#: numpy's OpenBLAS, which by default picks the kernels of the CPU it finds, and the kernels'
+#: last bits differ: the golden chain (tests/test_golden.py) computed on an Intel Xeon's kernels
+#: and on an AMD EPYC's (Haswell) differs, while the physics, which does not use BLAS, computes
+#: the same bits on both. With the pin, a chain resumed on another machine goes on with the same
+#: bits. OpenBLAS reads OPENBLAS_CORETYPE once, when numpy loads it: the pin holds in every
+#: process that imports reflexlib before numpy, and in every job of the workflow (the Snakefile
+#: imports reflexlib, its jobs inherit the environment). A value set beforehand wins.
+BLAS_CORE = "Haswell"
+
+
+def _cpu_has(*flags: str) -> bool:
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("flags"):
+                    have = set(line.split(":", 1)[1].split())
+                    return all(f in have for f in flags)
+    except OSError:
+        pass
+    return False
+
+
+if "OPENBLAS_CORETYPE" not in _os.environ and _cpu_has("avx2", "fma"):
+    _os.environ["OPENBLAS_CORETYPE"] = BLAS_CORE
+
 if "NUMBA_CACHE_DIR" not in _os.environ:
     _os.environ["NUMBA_CACHE_DIR"] = _numba_cache_dir()
     import sys as _sys

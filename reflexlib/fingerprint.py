@@ -20,7 +20,7 @@ import numpy as np
 from . import _source_hash
 
 __all__ = ["physics_fingerprint", "fingerprint_difference", "code_versions", "source_hash",
-           "FINGERPRINT_STEPS"]
+           "blas_core", "FINGERPRINT_STEPS"]
 
 #: Length of the fingerprint trials (control steps); the noisy one draws noise after a third.
 FINGERPRINT_STEPS = 600
@@ -58,8 +58,19 @@ def fingerprint_difference(old: dict, new: dict) -> list[str]:
     return diff
 
 
+def blas_core() -> str | None:
+    """The kernel set of the OpenBLAS numpy runs on (e.g. ``"Haswell"``, see
+    :data:`reflexlib.BLAS_CORE`), or None when numpy's BLAS is not OpenBLAS."""
+    from threadpoolctl import threadpool_info
+    for lib in threadpool_info():
+        if lib.get("internal_api") == "openblas":
+            return lib.get("architecture")
+    return None
+
+
 def code_versions() -> dict:
-    """The reflexlib source hash and commit and the versions of the packages that compute."""
+    """The reflexlib source hash and commit, the versions of the packages that compute and the
+    BLAS kernels (``"blas core"``, :func:`blas_core`)."""
     out = {"reflexlib source": source_hash()}
     try:
         out["commit"] = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
@@ -72,4 +83,5 @@ def code_versions() -> dict:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             out[name] = None
+    out["blas core"] = blas_core()
     return out

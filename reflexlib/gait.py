@@ -368,7 +368,7 @@ def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, 
     first run that finishes the schedule is reported (``offset``, ``attempts``), else the r = 0
     run. The published Fig 9 walks both schedules; with the paper's own normal-1 modulator
     schedule (a), which starts at 0.75 m/s (where the published gaits too needed the retry),
-    falls at r = 0 and walks at attempt 2. Off by default, so the transitions study, which
+    falls at r = 0 and walks on the third run (attempts = 3, r = +1.73 m). Off by default, so the transitions study, which
     counts falls, is unchanged.
 
     ``follow_from`` (control steps after the switch) and ``at_strike`` are the transitions

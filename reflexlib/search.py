@@ -74,7 +74,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import params as P
-from .fingerprint import code_versions, fingerprint_difference, physics_fingerprint
+from .fingerprint import blas_core, code_versions, fingerprint_difference, physics_fingerprint
 from .parallel import process_pool
 from .storage import write_atomic
 from .trial import Setup, evaluate
@@ -517,6 +517,14 @@ def load_checkpoint(ck: Path, ident: dict, fingerprint: dict, *, stream=sys.stde
                 f"{what}. A chain must not mix two physics: check out the code that wrote it "
                 f"(commit {then.get('commit')}, with the same packages), or {start_over}")
         print(f"note: {what}; the chain is complete, so its dataset is written again as it was",
+              file=stream, flush=True)
+    then, now = state.get("versions", {}).get("blas core"), blas_core()
+    if then and then != now and not state["complete"]:
+        # not refused: the physics is the same (fingerprinted); only the search's numerics move
+        print(f"note: {ck} was begun with numpy's OpenBLAS on {then} kernels, this run has "
+              f"{now}: pycma's linear algebra differs in its last bits, so the rest of the chain "
+              f"is a valid search but not the bits of an uninterrupted run. Set "
+              f"OPENBLAS_CORETYPE={then} before Python starts to keep them (reflexlib.BLAS_CORE)",
               file=stream, flush=True)
     return state
 

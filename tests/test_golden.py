@@ -22,8 +22,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reflexlib import params as P
-from reflexlib.fingerprint import physics_fingerprint
+from reflexlib import BLAS_CORE, params as P
+from reflexlib.fingerprint import blas_core, physics_fingerprint
 from reflexlib.gait import SPEED_CONTROL_B, Schedule, generated_gait, speed_control
 from reflexlib.pwls import Modulator
 from reflexlib.search import ChainSettings, run_chain
@@ -161,6 +161,14 @@ def test_live_walker_bits():
 
 
 def test_chain_dataset_bits(tmp_path):
+    """A chain's dataset: the physics and the search's numerics (pycma through numpy's OpenBLAS,
+    whose kernels reflexlib pins: :data:`reflexlib.BLAS_CORE`). Pinned under those kernels, the
+    Haswell ones (the first pin, 8562851e…, was of an Intel Xeon's own kernels)."""
+    core = blas_core()
+    if core != BLAS_CORE:
+        pytest.skip(f"numpy's OpenBLAS runs {core} kernels here, not {BLAS_CORE} (needs an x86-64 "
+                    f"CPU with AVX2 and FMA, and reflexlib imported before numpy): the chain's "
+                    f"bits are of those")
     _same("chain", compute_chain(tmp_path))
 
 

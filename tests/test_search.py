@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import reflexlib
 from reflexlib import params as P
 from reflexlib.search import (DATASET_COLUMNS, MAX_REDRAWS, MIN_POPSIZE, ChainSettings, CheckpointMismatch,
                               _es_seed, _noise_seed, ask_in_bounds, read_dataset, carry_over, chain_targets,
@@ -364,6 +365,33 @@ def test_changed_physics_fingerprint_is_refused(tmp_path, monkeypatch):
         run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=open(os.devnull, "w"))
     monkeypatch.undo()
     run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=open(os.devnull, "w"))   # same code: fine
+
+
+def test_other_blas_kernels_resume_with_a_note(tmp_path, monkeypatch):
+    """A chain begun on other OpenBLAS kernels resumes (the physics is the same) and says that
+    its search's last bits now differ; a checkpoint records the kernels it began with."""
+    import reflexlib.search as S
+    from reflexlib.fingerprint import blas_core
+    _interrupted(tmp_path)
+    ck = tmp_path / "checkpoint.pkl"
+    state = pickle.loads(ck.read_bytes())
+    assert state["versions"]["blas core"] == blas_core()
+    log = _StopAt("never")
+    monkeypatch.setattr(S, "blas_core", lambda: "Prescott")
+    run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=log)
+    text = "".join(log.lines)
+    assert f"begun with numpy's OpenBLAS on {blas_core()} kernels, this run has Prescott" in text
+    assert f"OPENBLAS_CORETYPE={blas_core()}" in text and "resumed at target" in text
+
+
+@pytest.mark.skipif(not reflexlib._cpu_has("avx2", "fma"), reason="needs an x86-64 CPU with AVX2 and FMA")
+def test_reflexlib_pins_the_blas_kernels_before_numpy_loads():
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}
+    code = "import reflexlib, numpy; from reflexlib.fingerprint import blas_core; print(blas_core())"
+    run = lambda e: subprocess.run([sys.executable, "-c", code], env=e, capture_output=True,
+                                   text=True, check=True).stdout.strip()
+    assert run(env) == reflexlib.BLAS_CORE
+    assert run({**env, "OPENBLAS_CORETYPE": "Sandybridge"}) == "Sandybridge"     # the user's wins
 
 
 def test_physics_fingerprint_is_fixed_and_sees_the_setup():
