@@ -616,6 +616,9 @@ def check_tracking(tables, ctx):
     t, out = _figure_table(tables, ctx, "fig09_tracking")
     if t is None:
         return out
+    # the paper's measure (against a 1 s moving average) where the table has it, else the strides'
+    rms_col, lag_col, against = (("rms_error_ma1s", "lag_ma1s", "against the 1 s average")
+                                 if "rms_error_ma1s" in t else ("rms_error", "lag_s", "of the strides"))
     parts, good, walked = [], 0, 0
     for (name, (rms0, lag0)), (_, r) in zip(PAPER_TRACKING.items(), t.sort_values("schedule").iterrows()):
         if not bool(r["steady"]):
@@ -624,9 +627,9 @@ def check_tracking(tables, ctx):
         walked += 1
         retried = (f" (retry, attempt {int(r['attempts'])})"
                    if "attempts" in r and pd.notna(r["attempts"]) and int(r["attempts"]) > 1 else "")
-        parts.append(f"({name}) RMS {float(r['rms_error']):.3f} m/s, lag {float(r['lag_s']):.3f} s{retried}")
-        good += abs(r["rms_error"] - rms0) <= TRACK_RMS_TOL and abs(r["lag_s"] - lag0) <= TRACK_LAG_TOL
-    ours, tol = "; ".join(parts), f"RMS ± {TRACK_RMS_TOL} m/s, lag ± {TRACK_LAG_TOL} s"
+        parts.append(f"({name}) RMS {float(r[rms_col]):.3f} m/s, lag {float(r[lag_col]):.3f} s{retried}")
+        good += abs(r[rms_col] - rms0) <= TRACK_RMS_TOL and abs(r[lag_col] - lag0) <= TRACK_LAG_TOL
+    ours, tol = "; ".join(parts), f"RMS ± {TRACK_RMS_TOL} m/s, lag ± {TRACK_LAG_TOL} s {against}"
     if good == len(PAPER_TRACKING):
         return ours, 1, REPRODUCED, f"both schedules walked to the end, within {tol}"
     if good:

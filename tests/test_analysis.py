@@ -432,3 +432,32 @@ def test_walking_fractions_leave_the_injected_start_mean_out(tmp_path):
     assert s["n_trials"].tolist() == [12]
     assert s["walking_fraction"].tolist() == pytest.approx([5 / 11])
     assert s["n_walking_log"].tolist() == pytest.approx([2.5 + 3.0])
+
+
+def _tracking_trace(lag=0.3, amp=0.2, period=1.0, dt=0.005, T=40.0):
+    """A walker whose v_x trails a ramped target by ``lag`` s, with a within-stride oscillation of
+    ``period`` s (strides: stance_r on for the first 60% of each period)."""
+    t = np.arange(0, T, dt)
+    target = np.interp(t, [0, 10, 20, 30, T], [1.0, 1.0, 1.5, 1.5, 1.2])
+    vx = np.interp(t - lag, t, target) + amp * np.sin(2 * np.pi * t / period)
+    stance = ((t % period) < 0.6 * period).astype(float)
+    return pd.DataFrame({"time": t, "vx": vx, "target": target, "stance_r": stance})
+
+
+def test_moving_average_tracking_measures_lag_and_oscillation():
+    tr = _tracking_trace()
+    m = an.moving_average_tracking(tr, t_start=2.0)
+    assert m["lag"] == pytest.approx(0.3, abs=0.006)              # one grid step
+    assert m["within_stride_std"] == pytest.approx(0.2 / np.sqrt(2), rel=0.02)
+    # the error is the lag on the ramps: 0.05 m/s² × 0.3 s over 10 + ~10 s of 37 s, and 0 elsewhere
+    assert 0.005 < m["rms"] < 0.015
+    assert an.moving_average_tracking(_tracking_trace(lag=0.0), 2.0)["rms"] < 0.002
+    assert np.isnan(an.moving_average_tracking(tr, t_start=36.0)["rms"])    # under 5 s left
+
+
+def test_stride_speeds_and_their_lag():
+    tr = _tracking_trace(lag=0.5, amp=0.1)
+    st = an.stride_speeds(tr, t_start=2.0)
+    assert len(st) == 37 and (np.diff(st["t_mid"]) == pytest.approx(1.0))
+    assert an.tracking_lag(tr, st) == pytest.approx(0.5, abs=0.051)
+    assert np.isnan(an.tracking_lag(tr, st.iloc[:3]))                   # less than 5 s of strides

@@ -103,6 +103,20 @@ def test_a_retried_schedule_says_so():
     assert v.loc["tracking", "ours"] == "(a) RMS 0.034 m/s, lag 0.250 s (retry, attempt 3); (b) RMS 0.028 m/s, lag 0.275 s"
 
 
+def test_tracking_uses_the_papers_measure_where_the_table_has_it():
+    """Against the 1 s moving average (the published numbers' measure), not the strides'."""
+    t = paper_tables()
+    t["fig09_tracking"]["rms_error"] = [0.09, 0.09]                     # the strides' would fail
+    t["fig09_tracking"]["rms_error_ma1s"] = [0.036, 0.030]
+    t["fig09_tracking"]["lag_ma1s"] = [0.24, 0.335]
+    v = by_key(verdicts(t))
+    assert v.loc["tracking", "verdict"] == REPRODUCED, v.loc["tracking", "why"]
+    assert v.loc["tracking", "ours"] == "(a) RMS 0.036 m/s, lag 0.240 s; (b) RMS 0.030 m/s, lag 0.335 s"
+    assert "against the 1 s average" in v.loc["tracking", "why"]
+    t["fig09_tracking"]["rms_error_ma1s"] = [0.054, 0.030]
+    assert by_key(verdicts(t)).loc["tracking", "verdict"] == PARTLY
+
+
 def test_not_reproduced():
     t = paper_tables()
     t["dataset_summary"]["n_walking"] = [10_000, 12_000, 9_000]
