@@ -64,7 +64,7 @@ import pandas as pd
 
 from reflexlib.bench import _walking_state, recorded_controls, replay_floor
 from reflexlib.datasets import physics_floor_efficiency
-from reflexlib.search import _noise_seed, ask_in_bounds
+from reflexlib.search import ask_in_bounds, noise_seed
 from reflexlib.trial import Setup, evaluate
 
 
@@ -170,7 +170,7 @@ def search_generations(results, trials: int) -> list:
         setup, target = Setup(**s["setup"]), s["targets"][state["k"]]
         X, _, _ = ask_in_bounds(state["es"])
         name = str(ck.parent.relative_to(results))
-        jobs += [(name, x, target, setup, _noise_seed(s["seed"], target, state["gen"], i))
+        jobs += [(name, x, target, setup, noise_seed(s["seed"], target, state["gen"], i))
                  for i, x in enumerate(X[:trials])]
     if not jobs:
         raise SystemExit(f"no unfinished chain with a checkpoint under {results}")

@@ -84,7 +84,7 @@ __all__ = ["ChainSettings", "run_chain", "chain_targets", "speed_targets", "carr
            "read_dataset", "new_strategy", "cma_strategy", "ask_in_bounds", "injected", "MAX_REDRAWS", "MIN_POPSIZE",
            "INJECT_START",
            "chain_lock", "load_checkpoint", "verify_parts", "start_chain", "finish_target", "chain_status",
-           "finish_chain"]
+           "finish_chain", "noise_seed"]
 
 DATASET_COLUMNS = (list(P.NAMES) + ["speed", "cot", "cost", "distance", "target", "generation",
                                     "index", "seed", "chain", "condition"])
@@ -246,7 +246,9 @@ def carry_over(old: cma.CMAEvolutionStrategy, settings: ChainSettings, seed: int
     return new
 
 
-def _noise_seed(seed: int, target: float, generation: int, index: int) -> np.random.SeedSequence:
+def noise_seed(seed: int, target: float, generation: int, index: int) -> np.random.SeedSequence:
+    """The optimisation-noise seed of trial ``index`` of ``generation`` at ``target`` in a chain
+    of seed ``seed`` (objective.md's noise; the benchmarks replay a chain's next trials with it)."""
     return np.random.SeedSequence([int(seed), int(round(target * 1000)), int(generation), int(index)])
 
 
@@ -432,7 +434,7 @@ def _run_generations(settings: ChainSettings, out: Path, state: dict, workers: i
                 if injected(settings, k, gen):
                     X[0] = np.array(settings.setup.start_mean, float)
                     counted = counted[1:]
-                jobs = [(x, target, settings.setup, _noise_seed(settings.seed, target, gen, i))
+                jobs = [(x, target, settings.setup, noise_seed(settings.seed, target, gen, i))
                         for i, x in enumerate(X)]
                 res = list(pool.map(_trial, jobs, chunksize=max(1, lam // (4 * workers)))) if pool \
                     else [_trial(j) for j in jobs]

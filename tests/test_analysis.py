@@ -341,7 +341,7 @@ def test_search_step_cost_runs_the_next_generation_of_each_unfinished_chain(tmp_
     seeds; the checkpoint is left as it was, and a finished chain gives none."""
     import pickle
     from reflexlib import params as P
-    from reflexlib.search import ChainSettings, _es_seed, _noise_seed, ask_in_bounds, new_strategy
+    from reflexlib.search import ChainSettings, _es_seed, noise_seed, ask_in_bounds, new_strategy
     from reflexlib.trial import Setup, evaluate
     bench = _efficiency_benchmark()
     s = ChainSettings(targets=(1.3, 1.4), generations=3, popsize=6, mu=3, seed=4, chain="up",
@@ -355,7 +355,7 @@ def test_search_step_cost_runs_the_next_generation_of_each_unfinished_chain(tmp_
     jobs = bench.search_generations(tmp_path, 3)
     assert [j[0] for j in jobs] == ["normal/chains/seed4_up"] * 3
     assert all(j[2] == 1.4 and j[3] == s.setup for j in jobs)
-    assert [j[4].entropy for j in jobs] == [_noise_seed(4, 1.4, 2, i).entropy for i in range(3)]
+    assert [j[4].entropy for j in jobs] == [noise_seed(4, 1.4, 2, i).entropy for i in range(3)]
     X = np.array([j[1] for j in jobs])
     assert ((X >= P.BOUNDS[:, 0]) & (X <= P.BOUNDS[:, 1])).all() and len(np.unique(X, axis=0)) == 3
     assert np.array_equal(X, [j[1] for j in bench.search_generations(tmp_path, 3)])

@@ -16,7 +16,7 @@ import pytest
 import reflexlib
 from reflexlib import params as P
 from reflexlib.search import (DATASET_COLUMNS, MAX_REDRAWS, MIN_POPSIZE, ChainSettings, CheckpointMismatch,
-                              _es_seed, _noise_seed, ask_in_bounds, read_dataset, carry_over, chain_targets,
+                              _es_seed, noise_seed, ask_in_bounds, read_dataset, carry_over, chain_targets,
                               new_strategy, run_chain, sampling_covariance)
 from reflexlib.trial import Setup, evaluate
 
@@ -252,7 +252,7 @@ def test_start_mean_is_injected_told_and_not_counted(tmp_path):
     es = new_strategy(P.START_MEAN, s, _es_seed(s, 0))
     X, _, _ = ask_in_bounds(es)
     X[0] = P.START_MEAN.copy()
-    rs = [evaluate(x, 1.3, setup=s.setup, noise_seed=_noise_seed(s.seed, 1.3, 0, k)) for k, x in enumerate(X)]
+    rs = [evaluate(x, 1.3, setup=s.setup, noise_seed=noise_seed(s.seed, 1.3, 0, k)) for k, x in enumerate(X)]
     assert rs[0].walked                            # the start mean walks these 250 steps ...
     assert 0 not in set(ds["index"])               # ... but is not in the dataset
     assert len(ds) == sum(r.walked for r in rs[1:])
