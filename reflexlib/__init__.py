@@ -48,6 +48,11 @@ def _numba_cache_dir() -> str:
 #: process that imports reflexlib before numpy, and in every job of the workflow (the Snakefile
 #: imports reflexlib, its jobs inherit the environment). A value set beforehand wins.
 BLAS_CORE = "Haswell"
+#: numpy's own SIMD loops dispatch by CPU too; those of AVX-512 (numpy's X86_V4 and later groups)
+#: are switched off with the pin, so that an AVX-512 machine runs the AVX2 (X86_V3) loops an AVX2
+#: machine runs. (Not measured: no AVX-512 machine here; switching off AVX2 and FMA loops on this
+#: one left the golden chain's bits as they were, so these loops are a precaution.)
+NUMPY_DISABLED = "X86_V4 AVX512_ICL AVX512_SPR"
 
 
 def _cpu_has(*flags: str) -> bool:
@@ -62,8 +67,9 @@ def _cpu_has(*flags: str) -> bool:
     return False
 
 
-if "OPENBLAS_CORETYPE" not in _os.environ and _cpu_has("avx2", "fma"):
-    _os.environ["OPENBLAS_CORETYPE"] = BLAS_CORE
+if _cpu_has("avx2", "fma"):
+    _os.environ.setdefault("OPENBLAS_CORETYPE", BLAS_CORE)
+    _os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", NUMPY_DISABLED)
 
 if "NUMBA_CACHE_DIR" not in _os.environ:
     _os.environ["NUMBA_CACHE_DIR"] = _numba_cache_dir()

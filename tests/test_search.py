@@ -386,12 +386,13 @@ def test_other_blas_kernels_resume_with_a_note(tmp_path, monkeypatch):
 
 @pytest.mark.skipif(not reflexlib._cpu_has("avx2", "fma"), reason="needs an x86-64 CPU with AVX2 and FMA")
 def test_reflexlib_pins_the_blas_kernels_before_numpy_loads():
-    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}
-    code = "import reflexlib, numpy; from reflexlib.fingerprint import blas_core; print(blas_core())"
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")}
+    code = ("import reflexlib, numpy, os; from reflexlib.fingerprint import blas_core; "
+            "print(blas_core(), os.environ['NPY_DISABLE_CPU_FEATURES'], sep='|')")
     run = lambda e: subprocess.run([sys.executable, "-c", code], env=e, capture_output=True,
-                                   text=True, check=True).stdout.strip()
-    assert run(env) == reflexlib.BLAS_CORE
-    assert run({**env, "OPENBLAS_CORETYPE": "Sandybridge"}) == "Sandybridge"     # the user's wins
+                                   text=True, check=True).stdout.strip().split("|")
+    assert run(env) == [reflexlib.BLAS_CORE, reflexlib.NUMPY_DISABLED]
+    assert run({**env, "OPENBLAS_CORETYPE": "Sandybridge"})[0] == "Sandybridge"     # the user's wins
 
 
 def test_physics_fingerprint_is_fixed_and_sees_the_setup():
