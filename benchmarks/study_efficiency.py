@@ -64,6 +64,7 @@ import pandas as pd
 
 from reflexlib.bench import _walking_state, recorded_controls, replay_floor
 from reflexlib.datasets import physics_floor_efficiency
+from reflexlib.fingerprint import cpu_model
 from reflexlib.search import ask_in_bounds, noise_seed
 from reflexlib.trial import Setup, evaluate
 
@@ -89,9 +90,7 @@ def control_step_cost(repeats: int = 5) -> float:
 def machine() -> dict:
     """Where and when the step cost was measured: date (UTC), host, CPU, core count, versions."""
     import mujoco
-    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                if line.startswith("model name")), platform.processor()) if Path("/proc/cpuinfo").exists() \
-        else platform.processor()
+    cpu = cpu_model()
     return dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                 host=platform.node(), platform=platform.platform(), cpu=cpu, cpu_count=os.cpu_count(),
                 python=platform.python_version(), mujoco=mujoco.__version__)

@@ -20,7 +20,7 @@ import numpy as np
 from . import _source_hash
 
 __all__ = ["physics_fingerprint", "fingerprint_difference", "code_versions", "source_hash",
-           "blas_core", "FINGERPRINT_STEPS"]
+           "blas_core", "cpu_model", "machine_line", "FINGERPRINT_STEPS"]
 
 #: Length of the fingerprint trials (control steps); the noisy one draws noise after a third.
 FINGERPRINT_STEPS = 600
@@ -56,6 +56,28 @@ def fingerprint_difference(old: dict, new: dict) -> list[str]:
             if a.get(k) != b.get(k):
                 diff.append(f"{trial} trial {k}: {a.get(k)} -> {b.get(k)}")
     return diff
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``; elsewhere :func:`platform.processor`)."""
+    import platform
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def machine_line() -> str:
+    """Where a run computes, for its log: host, CPU, CPU count and numpy's BLAS kernels (the
+    search's last bits follow them, :data:`reflexlib.BLAS_CORE`; the chains' speed, the CPU)."""
+    import os
+    import platform
+    return (f"on {platform.node()}: {cpu_model()}, {os.cpu_count()} CPUs, numpy's OpenBLAS "
+            f"{blas_core() or '(none)'} kernels")
 
 
 def blas_core() -> str | None:

@@ -74,7 +74,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import params as P
-from .fingerprint import blas_core, code_versions, fingerprint_difference, physics_fingerprint
+from .fingerprint import (blas_core, code_versions, fingerprint_difference, machine_line,
+                          physics_fingerprint)
 from .parallel import process_pool
 from .storage import write_atomic
 from .trial import Setup, evaluate
@@ -386,6 +387,7 @@ def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
     fingerprint = physics_fingerprint(settings.setup)       # once per call, before any file
     (out / "parts").mkdir(parents=True, exist_ok=True)
     with chain_lock(out, wait=wait, stream=stream):
+        print(f"run {machine_line()}", file=stream, flush=True)      # each run's machine, in the log
         state = start_chain(out, settings, fingerprint, stream=stream)
         # atomic: the workflow reads it while planning (chain_recorded_settings)
         write_atomic(out / "settings.json", lambda p: p.write_text(json.dumps(ident, indent=1)))

@@ -107,9 +107,10 @@ def test_ctrl_c_in_a_chain_is_one_line_and_it_resumes(tmp_path):
         p.stderr.read() if p.poll() is not None else "still none after 900 s")
     os.killpg(p.pid, signal.SIGINT)              # what Ctrl-C in a terminal does
     err = p.communicate(timeout=60)[1]
-    lines = [x for x in err.splitlines() if not x.startswith("target ")]
+    lines = [x for x in err.splitlines() if not x.startswith(("target ", "run on "))]
     assert p.returncode == 130, err
     assert "Traceback" not in err and len(lines) == 2, lines      # the header and one line
+    assert sum(x.startswith("run on ") for x in err.splitlines()) == 1   # and where it ran
     assert "interrupted" in lines[-1] and "resume" in lines[-1]
     done = len(pd.read_csv(tmp_path / "convergence.csv"))
     # the same chain resumes where it stopped (stopped again after one more generation)

@@ -470,3 +470,12 @@ def test_status_of_a_stopped_and_of_a_finished_chain(tmp_path):
     assert "1.30 m/s:   3 generations" in r.stdout
     assert subprocess.run([sys.executable, "-m", "reflexlib", "status", str(tmp_path / "none")],
                           capture_output=True, text=True).returncode == 2
+
+
+def test_each_run_logs_its_machine(tmp_path):
+    """The chain's log says where each run computed (the study spans machines): host, CPU, kernels."""
+    from reflexlib.fingerprint import blas_core, cpu_model
+    log = _StopAt("never")
+    run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=log)
+    first = "".join(log.lines).splitlines()[0]
+    assert first.startswith("run on ") and cpu_model() in first and f"OpenBLAS {blas_core()} kernels" in first
