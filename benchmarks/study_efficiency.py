@@ -90,9 +90,8 @@ def control_step_cost(repeats: int = 5) -> float:
 def machine() -> dict:
     """Where and when the step cost was measured: date (UTC), host, CPU, core count, versions."""
     import mujoco
-    cpu = cpu_model()
     return dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-                host=platform.node(), platform=platform.platform(), cpu=cpu, cpu_count=os.cpu_count(),
+                host=platform.node(), platform=platform.platform(), cpu=cpu_model(), cpu_count=os.cpu_count(),
                 python=platform.python_version(), mujoco=mujoco.__version__)
 
 

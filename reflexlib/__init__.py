@@ -55,16 +55,21 @@ BLAS_CORE = "Haswell"
 NUMPY_DISABLED = "X86_V4 AVX512_ICL AVX512_SPR"
 
 
-def _cpu_has(*flags: str) -> bool:
+def _cpuinfo(field: str) -> str | None:
+    """The first ``field`` of ``/proc/cpuinfo`` (e.g. "flags", "model name"); None elsewhere."""
     try:
         with open("/proc/cpuinfo") as fh:
             for line in fh:
-                if line.startswith("flags"):
-                    have = set(line.split(":", 1)[1].split())
-                    return all(f in have for f in flags)
+                if line.startswith(field):
+                    return line.split(":", 1)[1].strip()
     except OSError:
         pass
-    return False
+    return None
+
+
+def _cpu_has(*flags: str) -> bool:
+    have = set((_cpuinfo("flags") or "").split())
+    return all(f in have for f in flags)
 
 
 if _cpu_has("avx2", "fma"):

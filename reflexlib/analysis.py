@@ -278,12 +278,14 @@ def moving_average_tracking(trace: pd.DataFrame, t_start: float, window: float =
     ``within_stride_std``: std of (v_x − average), the oscillation within a stride (published
     0.15–0.19 m/s). NaN for all three with less than 5 s of averaged rows."""
     t, vx, tgt = (trace[c].to_numpy(float) for c in ("time", "vx", "target"))
-    n = max(1, int(round(window / float(np.median(np.diff(t)))))) if len(t) > 1 else 1
-    ma = pd.Series(vx).rolling(n, center=True).mean().to_numpy()
+    none = dict(rms=np.nan, lag=np.nan, within_stride_std=np.nan)
+    if len(t) < 2:
+        return none
+    dt = float(np.median(np.diff(t)))
+    ma = pd.Series(vx).rolling(max(1, int(round(window / dt))), center=True).mean().to_numpy()
     keep = (t >= t_start) & np.isfinite(ma)
     if keep.sum() < 2 or t[keep][-1] - t[keep][0] < 5.0:
-        return dict(rms=np.nan, lag=np.nan, within_stride_std=np.nan)
-    dt = float(np.median(np.diff(t)))
+        return none
     vx, tgt, ma = vx[keep], tgt[keep], ma[keep]
     return dict(rms=float(np.sqrt(np.mean((ma - tgt) ** 2))), lag=float(_best_shift(ma, tgt, dt, lags)),
                 within_stride_std=float(np.std(vx - ma)))

@@ -11,13 +11,15 @@ is loaded). :func:`code_versions` names the versions a message can point at.
 """
 from __future__ import annotations
 
+import os
+import platform
 import subprocess
 from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 
-from . import _source_hash
+from . import _cpuinfo, _source_hash
 
 __all__ = ["physics_fingerprint", "fingerprint_difference", "code_versions", "source_hash",
            "blas_core", "cpu_model", "machine_line", "FINGERPRINT_STEPS"]
@@ -60,22 +62,12 @@ def fingerprint_difference(old: dict, new: dict) -> list[str]:
 
 def cpu_model() -> str:
     """The CPU's model name (``/proc/cpuinfo``; elsewhere :func:`platform.processor`)."""
-    import platform
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
+    return _cpuinfo("model name") or platform.processor() or platform.machine()
 
 
 def machine_line() -> str:
     """Where a run computes, for its log: host, CPU, CPU count and numpy's BLAS kernels (the
     search's last bits follow them, :data:`reflexlib.BLAS_CORE`; the chains' speed, the CPU)."""
-    import os
-    import platform
     return (f"on {platform.node()}: {cpu_model()}, {os.cpu_count()} CPUs, numpy's OpenBLAS "
             f"{blas_core() or '(none)'} kernels")
 

@@ -285,17 +285,27 @@ def generated_gait(modulator, v_tar: float, *, setup: Setup | None = None,
     v = _check_speed(v_tar)
     _warn_outside_span("generated_gait", modulator, [v])
     rows = protocol.max_steps + 2 if trace else 0
-    first = None
-    for attempt in range(protocol.retries + 1):
-        r = retry_offset(protocol, v, attempt)
+
+    def run_at(r):
         status, speed, cot, x, steps, reason, df = _run(modulator, np.array([v]), False, setup,
                                                         protocol, rows, reference, r)
-        g = GaitResult(v_tar=v, steady=status == 1, speed=speed, cot=cot, distance=x, steps=steps,
-                       fell_reason=reason, trace=df, offset=r, attempts=attempt + 1)
+        return GaitResult(v_tar=v, steady=status == 1, speed=speed, cot=cot, distance=x,
+                          steps=steps, fell_reason=reason, trace=df, offset=r)
+
+    return _first_steady(run_at, protocol, v, protocol.retries + 1)
+
+
+def _first_steady(run_at, protocol: GaitProtocol, v: float, runs: int) -> GaitResult:
+    """protocol.md §3's retry: ``run_at(r)`` (a :class:`GaitResult`) at r = 0, then at
+    :func:`retry_offset` (``protocol``, ``v``, attempt 1 … ``runs`` − 1) until one is steady.
+    Returns the first steady run, else the r = 0 run; ``attempts`` = the runs made."""
+    first = None
+    for attempt in range(runs):
+        g = replace(run_at(retry_offset(protocol, v, attempt)), attempts=attempt + 1)
         if g.steady:
             return g
         first = g if first is None else first
-    return replace(first, attempts=protocol.retries + 1)
+    return replace(first, attempts=runs)
 
 
 def retry_offset(protocol: GaitProtocol, v_tar: float, attempt: int) -> float:
@@ -368,8 +378,8 @@ def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, 
     first run that finishes the schedule is reported (``offset``, ``attempts``), else the r = 0
     run. The published Fig 9 walks both schedules; with the paper's own normal-1 modulator
     schedule (a), which starts at 0.75 m/s (where the published gaits too needed the retry),
-    falls at r = 0 and walks on the third run (attempts = 3, r = +1.73 m). Off by default, so the transitions study, which
-    counts falls, is unchanged.
+    falls at r = 0 and walks on the third run (attempts = 3, r = +1.73 m). Off by default, so
+    the transitions study, which counts falls, is unchanged.
 
     ``follow_from`` (control steps after the switch) and ``at_strike`` are the transitions
     study's options of :func:`run_gait`: from that step on the target is the command itself (no
@@ -393,18 +403,15 @@ def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, 
     elif not 0 <= follow_from < len(cmd):
         raise ValueError(f"follow_from must be a control step of the schedule (0 … {len(cmd) - 1}), "
                          f"got {follow_from}")
-    first = None
-    for attempt in range(protocol.retries + 1 if retry else 1):
-        r = retry_offset(protocol, float(cmd[0]), attempt)
+
+    def run_at(r):
         status, speed, cot, x, steps, reason, df = _run(modulator, cmd, True, setup, prot,
                                                         prot.max_steps + 2, reference, r,
                                                         follow_from=follow_from, at_strike=at_strike)
-        g = GaitResult(v_tar=float(cmd[-1]), steady=status == 2, speed=speed, cot=cot, distance=x,
-                       steps=steps, fell_reason=reason, trace=df, offset=r, attempts=attempt + 1)
-        if g.steady:
-            return g
-        first = g if first is None else first
-    return replace(first, attempts=attempt + 1)
+        return GaitResult(v_tar=float(cmd[-1]), steady=status == 2, speed=speed, cot=cot,
+                          distance=x, steps=steps, fell_reason=reason, trace=df, offset=r)
+
+    return _first_steady(run_at, protocol, float(cmd[0]), protocol.retries + 1 if retry else 1)
 
 
 # ---- sweeps of many gaits, in parallel, with a cache ----------------------------------------------
