@@ -81,7 +81,7 @@ from .storage import write_atomic
 from .trial import Setup, evaluate
 
 __all__ = ["ChainSettings", "run_chain", "chain_targets", "speed_targets", "carry_over", "sampling_covariance",
-           "DATASET_COLUMNS", "ChainError", "CheckpointMismatch", "ChainDamaged", "ChainLocked",
+           "DATASET_COLUMNS", "DATASET_DTYPES", "read_part", "ChainError", "CheckpointMismatch", "ChainDamaged", "ChainLocked",
            "read_dataset", "new_strategy", "cma_strategy", "ask_in_bounds", "injected", "MAX_REDRAWS", "MIN_POPSIZE",
            "INJECT_START",
            "chain_lock", "load_checkpoint", "verify_parts", "start_chain", "finish_target", "chain_status",
@@ -89,6 +89,9 @@ __all__ = ["ChainSettings", "run_chain", "chain_targets", "speed_targets", "carr
 
 DATASET_COLUMNS = (list(P.NAMES) + ["speed", "cot", "cost", "distance", "target", "generation",
                                     "index", "seed", "chain", "condition"])
+#: The dataset's column types: the parameters and measures float64, three integers, two names.
+DATASET_DTYPES = {c: "int64" if c in ("generation", "index", "seed")
+                  else "str" if c in ("chain", "condition") else "float64" for c in DATASET_COLUMNS}
 #: 4: rejection sampling without pycma's bound transform (3 of issue 10), and the checkpoint
 #: records its parts' hashes and the physics fingerprint of the code (3 of issue 11).
 CHECKPOINT_VERSION = 4
@@ -313,10 +316,18 @@ def _part_path(out: Path, k: int, target: float) -> Path:
 
 
 def _frame(rows: list) -> pd.DataFrame:
-    df = pd.DataFrame(rows, columns=DATASET_COLUMNS)
-    for c in ("generation", "index", "seed"):
-        df[c] = df[c].astype("int64")
-    return df
+    """A part's rows as a table of :data:`DATASET_DTYPES`, also when there are none (a target
+    at which no trial walked)."""
+    return pd.DataFrame(rows, columns=DATASET_COLUMNS).astype(DATASET_DTYPES)
+
+
+def read_part(path) -> pd.DataFrame:
+    """A dataset part, typed as :data:`DATASET_DTYPES`. A part with no rows written before
+    :func:`_frame` typed empty tables has columns of objects, and a dataset concatenated with it
+    would have only columns of objects; the rows and their bits are those stored. (Columns it
+    does not know keep their type.)"""
+    df = pd.read_parquet(path)
+    return df.astype({c: t for c, t in DATASET_DTYPES.items() if c in df.columns})
 
 
 def write_parquet(df: pd.DataFrame, path) -> None:
@@ -340,7 +351,7 @@ def read_dataset(*chains) -> pd.DataFrame:
         if not summary.exists():
             raise ChainError(f"{out} is not a finished chain (no summary.json): run the chain first")
         for name in json.loads(summary.read_text())["parts"]:
-            frames.append(pd.read_parquet(out / "parts" / name))
+            frames.append(read_part(out / "parts" / name))
     if not frames:
         raise ValueError("read_dataset needs at least one chain folder")
     return pd.concat(frames, ignore_index=True)
@@ -387,7 +398,9 @@ def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
     fingerprint = physics_fingerprint(settings.setup)       # once per call, before any file
     (out / "parts").mkdir(parents=True, exist_ok=True)
     with chain_lock(out, wait=wait, stream=stream):
-        print(f"run {machine_line()}", file=stream, flush=True)      # each run's machine, in the log
+        # each run's machine and start, in the log (reflexlib.datasets.chain_runs reads them)
+        print(f"run {machine_line()}, started {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}",
+              file=stream, flush=True)
         state = start_chain(out, settings, fingerprint, stream=stream)
         # atomic: the workflow reads it while planning (chain_recorded_settings)
         write_atomic(out / "settings.json", lambda p: p.write_text(json.dumps(ident, indent=1)))
@@ -576,7 +589,7 @@ def finish_chain(out: Path, settings: ChainSettings, state: dict) -> pd.DataFram
     versions). The rows stay in the parts, stored once; :func:`read_dataset` reads them."""
     _write_convergence(out, state)
     parts = [_part_path(out, k, t) for k, t in enumerate(settings.targets)]
-    ds = pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
+    ds = pd.concat([read_part(p) for p in parts], ignore_index=True)
     conv = pd.DataFrame(state["convergence"])
     summary = dict(
         chain=settings.chain, seed=settings.seed, condition=settings.setup.name,

@@ -3,6 +3,7 @@ import json
 import math
 import os
 import pickle
+import re
 import signal
 import subprocess
 import sys
@@ -479,3 +480,36 @@ def test_each_run_logs_its_machine(tmp_path):
     run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=log)
     first = "".join(log.lines).splitlines()[0]
     assert first.startswith("run on ") and cpu_model() in first and f"OpenBLAS {blas_core()} kernels" in first
+    assert re.search(r", started \d{4}-\d\d-\d\d \d\d:\d\d UTC$", first)
+    # the dataset tables read it back: the run's CPU for each of its generations
+    from reflexlib.datasets import chain_runs
+    conv = pd.read_csv(tmp_path / "convergence.csv")
+    runs = chain_runs(f"{ChainSettings(**TINY).trials} trials: {ChainSettings(**TINY)}\n" + "".join(log.lines), conv)
+    assert runs == [{"run": 1, "cpu": cpu_model(), "first_row": 0}] and len(conv) > 0
+
+
+def test_a_target_without_walkers_keeps_the_dataset_numeric(tmp_path):
+    """A target at which no trial walked has a part with no rows; it is typed like the others,
+    and one written before it was (columns of objects, as 0.8 m/s of normal seed 1 down) is read
+    typed, so a dataset with it keeps float parameters and measures. The other parts' bytes are
+    those the untyped writer gave (the committed chains' hashes hold)."""
+    from reflexlib.search import DATASET_COLUMNS, DATASET_DTYPES, _frame, read_part, write_parquet
+    rows = [[0.5] * len(P.NAMES) + [1.2, 0.5, -10.0, 6.0, 1.2, g, i, 1, "down", "normal"]
+            for g in range(2) for i in range(3)]
+    write_parquet(_frame(rows), tmp_path / "00_target_1.200.parquet")
+    write_parquet(_frame([]), tmp_path / "01_target_1.100.parquet")
+    legacy = pd.DataFrame([], columns=DATASET_COLUMNS)
+    for c in ("generation", "index", "seed"):
+        legacy[c] = legacy[c].astype("int64")
+    assert (legacy[P.NAMES[0]].dtype, pd.read_parquet(tmp_path / "01_target_1.100.parquet")[P.NAMES[0]].dtype) \
+        == (object, np.float64)
+    write_parquet(legacy, tmp_path / "02_target_1.000.parquet")
+    ds = pd.concat([read_part(p) for p in sorted(tmp_path.glob("*.parquet"))], ignore_index=True)
+    assert len(ds) == 6 and ds.dtypes.to_dict() == pd.DataFrame(rows, columns=DATASET_COLUMNS).astype(DATASET_DTYPES).dtypes.to_dict()
+    assert (ds.dtypes == np.float64).sum() == len(P.NAMES) + 5
+    # the untyped writer's bytes, for rows
+    old = pd.DataFrame(rows, columns=DATASET_COLUMNS)
+    for c in ("generation", "index", "seed"):
+        old[c] = old[c].astype("int64")
+    write_parquet(old, tmp_path / "old.parquet")
+    assert (tmp_path / "old.parquet").read_bytes() == (tmp_path / "00_target_1.200.parquet").read_bytes()
