@@ -8,32 +8,52 @@ simulated (``steps``) and its wall seconds (``seconds``). From these, per datase
 * trials (generations logged × λ), walking samples, walking fraction (of the counted trials: the
   injected start mean is not counted, §1, as in the published logs), speed span, median CoT;
 * control steps, chain seconds (both chains) and trials per chain-second;
-* the **2-core wall equivalent**: the dataset's share of the study's trials × the study's wall
-  time, the wall being the longest chain's seconds (the chains run side by side from one start,
-  sharing the machine, as ``benchmarks/study_efficiency.py`` takes it), with its trials per second;
-* the **physics-floor efficiency** (:func:`physics_floor_efficiency`) from the bare control-step
-  cost of a committed measurement, ``<results>/benchmarks/study_efficiency.json`` (written by
-  ``benchmarks/study_efficiency.py --json``; NaN when absent).
+* the **2-core wall equivalent**: per machine, the dataset's share of the study's chain-seconds
+  on it × the study's wall time there, the wall being the longest chain's seconds on that machine
+  (the chains run side by side, one process each with an equal share of the cores, as
+  ``benchmarks/study_efficiency.py`` takes it: a chain holds the cores for its seconds whatever
+  its trials cost, and a chain whose trials all fall early runs many cheap ones), summed over the
+  machines; with its trials per second;
+* the **physics-floor efficiency** (:func:`physics_floor_efficiency`): per machine, the dataset's
+  control steps × that machine's bare control-step cost over its wall equivalent there, summed
+  over the machines whose cost was measured (``efficiency_known`` is the share of the wall they
+  hold), from the committed measurements ``<results>/benchmarks/study_efficiency*.json`` (written
+  by ``benchmarks/study_efficiency.py --json``; each names its CPU, :func:`floors_by_cpu`).
 
-and per chain target the walking fraction and speed median, beside the published ones
-(normal 1, :data:`reflexlib.claims.PAPER_PER_TARGET`) for the normal condition.
+A study carried over sessions runs on whatever machine each session gets, so each generation is
+given the CPU of the run that computed it (:func:`chain_runs`): the ``run on`` line each run writes
+first in ``chain.log``, or, for the runs of a chain folder from before that line existed, the
+folder's record ``machines.json`` (:data:`MACHINES_JSON`), with its sources. A generation of
+unknown CPU counts in the wall and trials, not in the efficiency.
+
+Per chain target the walking fraction and speed median, beside the published ones (normal 1,
+:data:`reflexlib.claims.PAPER_PER_TARGET`) for the normal condition; per dataset and machine the
+efficiency's terms (``by_machine``).
 """
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from .claims import PAPER_PER_TARGET
+from .search import read_part
 
-__all__ = ["EFFICIENCY_JSON", "PUBLISHED_CONDITION", "physics_floor_efficiency", "read_measurement",
-           "load_dataset", "load_convergence", "study_wall", "dataset_tables",
-           "SUMMARY_COLUMNS", "WALL_TIME_COLUMNS", "BY_TARGET_COLUMNS"]
+__all__ = ["EFFICIENCY_JSON", "MACHINES_JSON", "PUBLISHED_CONDITION", "physics_floor_efficiency",
+           "read_measurement", "read_measurements", "floors_by_cpu", "chain_runs", "load_dataset",
+           "load_convergence", "study_wall", "dataset_tables", "SUMMARY_COLUMNS", "WALL_TIME_COLUMNS",
+           "BY_TARGET_COLUMNS", "BY_MACHINE_COLUMNS"]
 
 EFFICIENCY_JSON = Path("benchmarks") / "study_efficiency.json"
-"""Where, under a results folder, the committed step-cost measurement lies."""
+"""Where, under a results folder, ``study_efficiency.py --json`` writes by default; the dataset
+tables read every ``benchmarks/study_efficiency*.json`` beside it (:func:`read_measurements`)."""
+MACHINES_JSON = "machines.json"
+"""In a condition's ``chains`` folder: ``{"runs": {"<n>": CPU or null}, "sources": {...}}``, the
+CPU of each chain's run ``n`` (1, 2, ... in the order of its ``chain.log``) whose log has no ``run
+on`` line; the same for every chain of the condition (they are started and stopped together)."""
 PUBLISHED_CONDITION = "normal"
 """The condition whose chains the published per-target numbers (normal 1) describe."""
 CHAINS = ("up", "down")
@@ -41,11 +61,13 @@ LOG_COLUMNS = ["target", "generation", "best_f", "mean_f", "walking", "sigma", "
 #: the columns of the summary that measure wall time, so differ from one run of the same study to
 #: the next (everything else is a function of the study's data)
 WALL_TIME_COLUMNS = ("chain_seconds", "trials_per_chain_second", "wall_equivalent_s",
-                     "trials_per_wall_second", "efficiency")
+                     "trials_per_wall_second", "c_step_us", "efficiency", "efficiency_known")
 SUMMARY_COLUMNS = ["condition", "dataset", "n_trials", "n_walking", "walking_fraction", "speed_min",
                    "speed_max", "cot_median", "generations_logged", "n_walking_log", "targets_finished",
                    "control_steps", "chain_seconds", "trials_per_chain_second", "wall_equivalent_s",
-                   "trials_per_wall_second", "c_step_us", "efficiency"]
+                   "trials_per_wall_second", "c_step_us", "efficiency", "efficiency_known"]
+BY_MACHINE_COLUMNS = ["condition", "dataset", "cpu", "generations", "control_steps", "chain_seconds",
+                      "wall_equivalent_s", "c_step_us", "efficiency"]
 BY_TARGET_COLUMNS = ["condition", "dataset", "chain", "target", "generations", "n_trials", "n_walking",
                      "walking_fraction", "best_f_final", "speed_median", "published_walking_fraction",
                      "published_speed_median"]
@@ -66,10 +88,75 @@ def physics_floor_efficiency(steps, c_step, wall, cores):
     return float(e) if e.ndim == 0 else e
 
 
-def read_measurement(results) -> dict | None:
-    """The committed step-cost measurement of ``results`` (:data:`EFFICIENCY_JSON`), or None."""
-    p = Path(results) / EFFICIENCY_JSON
-    return json.loads(p.read_text()) if p.exists() else None
+def read_measurements(results) -> list[dict]:
+    """The committed step-cost measurements of ``results``: every
+    ``benchmarks/study_efficiency*.json`` (:data:`EFFICIENCY_JSON`'s folder), by file name."""
+    folder = (Path(results) / EFFICIENCY_JSON).parent
+    return [json.loads(p.read_text()) for p in sorted(folder.glob("study_efficiency*.json"))]
+
+
+def floors_by_cpu(measurements) -> dict:
+    """``{CPU: bare control-step cost (s)}``: per CPU model named in the measurements
+    (``measured["cpu"]``), the median of their ``c_step_s``. The floor of a shared host drifts
+    by tens of percent within an hour, so one value per CPU, from every window measured on it."""
+    by = {}
+    for m in measurements:
+        cpu = (m.get("measured") or {}).get("cpu")
+        if cpu and np.isfinite(m.get("c_step_s", np.nan)):
+            by.setdefault(cpu, []).append(float(m["c_step_s"]))
+    return {cpu: float(np.median(v)) for cpu, v in by.items()}
+
+
+_HEADER = re.compile(r"^\d+ trials: ChainSettings\(")
+_MACHINE = re.compile(r"^run on (?P<host>[^:]+): (?P<cpu>.*), (?P<cpus>\d+) CPUs, numpy's ")
+_RESUMED = re.compile(r"^resumed at target (?P<k>\d+) \((?P<v>[\d.]+) m/s\), generation (?P<gen>\d+)")
+
+
+def chain_runs(log_text: str, convergence: pd.DataFrame, ledger: dict | None = None) -> list[dict]:
+    """The runs of a chain in its ``chain.log`` (each starts with a ``<n> trials: ChainSettings``
+    line), as ``[{"run": n, "cpu": ..., "first_row": i}]``: run ``n`` computed the rows
+    ``first_row`` up to the next run's of ``convergence`` (rows are appended in order, and each
+    run starts at the generation its ``resumed at`` line names; the first at row 0; one that
+    resumed nowhere, a finished chain written again, computed none). ``cpu`` is the run's
+    ``run on`` line's, else ``ledger["runs"][str(n)]`` (:data:`MACHINES_JSON`), else None.
+    Reading only the run boundaries, not each generation's line, the rows are placed even where
+    a run's progress lines were lost."""
+    runs = []
+    for line in log_text.splitlines():
+        if _HEADER.match(line):
+            runs.append({"run": len(runs) + 1, "cpu": None, "resumed": None, "complete": False})
+        elif runs and (m := _MACHINE.match(line)):
+            runs[-1]["cpu"] = m["cpu"]
+        elif runs and (m := _RESUMED.match(line)):
+            runs[-1]["resumed"] = (float(m["v"]), int(m["gen"]))
+        elif runs and line.startswith("chain already complete"):
+            runs[-1]["complete"] = True
+    known = (ledger or {}).get("runs", {})
+    t = convergence["target"].to_numpy(float) if len(convergence) else np.zeros(0)
+    g = convergence["generation"].to_numpy(int) if len(convergence) else np.zeros(0, int)
+    out, n = [], len(convergence)
+    for r in runs:
+        if r["complete"]:
+            first = n
+        elif r["resumed"] is None:
+            first = 0 if r["run"] == 1 else None
+        else:
+            hit = np.flatnonzero(np.isclose(t, r["resumed"][0]) & (g == r["resumed"][1]))
+            first = int(hit[0]) if len(hit) else n
+        out.append({"run": r["run"], "cpu": r["cpu"] or known.get(str(r["run"])), "first_row": first})
+    for i in range(len(out) - 1, -1, -1):          # a new search after the first (folder emptied)
+        if out[i]["first_row"] is None:
+            out[i]["first_row"] = 0
+    return out
+
+
+def _runs_of_rows(runs: list[dict], n: int) -> tuple[np.ndarray, list]:
+    """Per convergence row, the run that computed it and that run's CPU (None: unknown)."""
+    run, cpu = np.zeros(n, int), [None] * n
+    for r in sorted(runs, key=lambda r: (r["first_row"], r["run"])):
+        run[r["first_row"]:] = r["run"]
+        cpu[r["first_row"]:] = [r["cpu"]] * (n - r["first_row"])
+    return run, cpu
 
 
 def load_dataset(results, cond: str, seed: int):
@@ -84,14 +171,25 @@ def load_dataset(results, cond: str, seed: int):
     frames, known = [], set()
     for d in CHAINS:
         for part in sorted((R / "chains" / f"seed{seed}_{d}" / "parts").glob("*_target_*.parquet")):
-            frames.append(pd.read_parquet(part))
+            frames.append(read_part(part))
             known.add((d, round(float(part.stem.split("_target_")[1]), 3)))
     return (pd.concat(frames, ignore_index=True) if frames else None), known
 
 
 def load_convergence(results, cond: str, seed: int, chain: str) -> pd.DataFrame | None:
-    q = Path(results) / cond / "chains" / f"seed{seed}_{chain}" / "convergence.csv"
-    return pd.read_csv(q) if q.exists() else None
+    """A chain's ``convergence.csv`` with, from its ``chain.log`` (:func:`chain_runs`), the
+    ``run`` and ``cpu`` of each generation (columns left out when the chain has no log); None
+    when the chain has no convergence log."""
+    folder = Path(results) / cond / "chains" / f"seed{seed}_{chain}"
+    if not (folder / "convergence.csv").exists():
+        return None
+    conv = pd.read_csv(folder / "convergence.csv")
+    if (folder / "chain.log").exists():
+        ledger = folder.parent / MACHINES_JSON
+        runs = chain_runs((folder / "chain.log").read_text(), conv,
+                          json.loads(ledger.read_text()) if ledger.exists() else None)
+        conv["run"], conv["cpu"] = _runs_of_rows(runs, len(conv))
+    return conv
 
 
 def _sum(log: pd.DataFrame, col: str) -> float:
@@ -105,9 +203,21 @@ def _counted(log: pd.DataFrame, popsize: int) -> np.ndarray:
     return popsize - injected
 
 
-def study_wall(convergence) -> float:
-    """The study's wall seconds: the longest chain's (its generations' seconds summed)."""
-    return max((_sum(g, "seconds") for g in convergence.values()), default=np.nan)
+def _cpu(log: pd.DataFrame) -> pd.Series:
+    """Each generation's CPU (:func:`load_convergence`), "" where unknown or not recorded."""
+    if "cpu" not in log:
+        return pd.Series("", index=log.index)
+    return log["cpu"].where(log["cpu"].notna(), "").astype(str)
+
+
+def study_wall(convergence) -> dict:
+    """The study's wall seconds per CPU (``""``: unknown): the longest chain's seconds there (the
+    chains run side by side, so the longest one's generations span the study's time)."""
+    walls = {}
+    for g in convergence.values():
+        for cpu, sec in g["seconds"].groupby(_cpu(g)).sum().items():
+            walls[cpu] = max(walls.get(cpu, 0.0), float(sec))
+    return walls
 
 
 def _published(cond: str, chain: str, target: float) -> tuple:
@@ -116,23 +226,34 @@ def _published(cond: str, chain: str, target: float) -> tuple:
     return PAPER_PER_TARGET.get((chain, round(float(target), 3)), (np.nan, np.nan))
 
 
-def dataset_tables(conds, run, datasets, convergence, measurement: dict | None = None):
-    """``(summary, by_target)`` of the datasets of the conditions ``run`` (see the module's
-    docstring for the columns).
+def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None, cores=np.nan):
+    """``(summary, by_target, by_machine)`` of the datasets of the conditions ``run`` (see the
+    module's docstring for the columns).
 
     ``conds`` maps a condition's name to its :class:`reflexlib.study.Condition`; ``datasets``
     maps ``(cond, seed)`` to :func:`load_dataset`'s ``(samples, known)``; ``convergence`` maps
-    ``(cond, seed, chain)`` to a chain's log. The study is every chain in ``convergence``. A
-    target's samples count only when ``known`` holds it (an unfinished target's samples are in
-    its chain's checkpoint): its ``n_walking`` is NaN otherwise, and a dataset's walking fraction
-    is over the trials of its finished targets. ``measurement``: :func:`read_measurement`'s dict
-    (``c_step_s``, ``cores``), or None: ``c_step_us`` and ``efficiency`` are NaN."""
-    popsize = {c: conds[c].popsize for c in conds}
-    study_trials = sum(len(g) * popsize[c] for (c, _, _), g in convergence.items())
-    wall = study_wall(convergence)
-    c_step = measurement["c_step_s"] if measurement else np.nan
-    cores = measurement["cores"] if measurement else np.nan
-    rows, by_target = [], []
+    ``(cond, seed, chain)`` to a chain's log (:func:`load_convergence`). The study is every chain
+    in ``convergence``. A target's samples count only when ``known`` holds it (an unfinished
+    target's samples are in its chain's checkpoint): its ``n_walking`` is NaN otherwise, and a
+    dataset's walking fraction is over the trials of its finished targets. ``floors``: the bare
+    control-step cost (s) per CPU (:func:`floors_by_cpu`; key ``""`` for generations of no
+    recorded CPU, or for logs without a ``cpu`` column), ``cores`` the cores the study shared;
+    without them ``c_step_us`` and ``efficiency`` are NaN.
+
+    Per machine m (a CPU), the dataset's wall equivalent is its chains' share of the study's
+    chain-seconds on m × the study's wall on m (:func:`study_wall`), and
+
+        efficiency = Σ_m steps_m × c_m / (cores × Σ_m wall_m),
+
+    over the machines with a floor c_m; ``efficiency_known`` is their share of the dataset's wall
+    equivalent, ``c_step_us`` their steps-weighted floor."""
+    floors = floors or {}
+    study_seconds = {}
+    for g in convergence.values():
+        for cpu, sec in g["seconds"].groupby(_cpu(g)).sum().items():
+            study_seconds[cpu] = study_seconds.get(cpu, 0.0) + float(sec)
+    walls = study_wall(convergence)
+    rows, by_target, by_machine = [], [], []
     for c in run:
         cond = conds[c]
         for s in cond.seeds:
@@ -158,9 +279,23 @@ def dataset_tables(conds, run, datasets, convergence, measurement: dict | None =
                     best_f_final=g["best_f"].iloc[-1],
                     speed_median=df.loc[mine, "speed"].median() if is_known and mine is not None else np.nan,
                     published_walking_fraction=pub_w, published_speed_median=pub_v))
+            wall_eq = physics = wall_floor = steps_floor = 0.0
+            for cpu, g in log.groupby(_cpu(log), sort=False):
+                sec_m = _sum(g, "seconds")
+                w = sec_m / study_seconds[cpu] * walls[cpu] if study_seconds[cpu] > 0 else np.nan
+                c_m = floors.get(cpu, np.nan)
+                steps_m = _sum(g, "steps")
+                wall_eq += w
+                if np.isfinite(c_m):
+                    physics += steps_m * c_m
+                    wall_floor += w
+                    steps_floor += steps_m
+                by_machine.append(dict(
+                    condition=c, dataset=s, cpu=cpu or "not recorded", generations=len(g),
+                    control_steps=steps_m, chain_seconds=sec_m, wall_equivalent_s=w,
+                    c_step_us=c_m * 1e6, efficiency=physics_floor_efficiency(steps_m, c_m, w, cores)))
             n_walk = 0 if df is None else len(df)
             steps, seconds = _sum(log, "steps"), _sum(log, "seconds")
-            wall_eq = n_trials / study_trials * wall if study_trials else np.nan
             rows.append(dict(
                 condition=c, dataset=s, n_trials=n_trials, n_walking=n_walk,
                 walking_fraction=n_walk / done_trials if done_trials else np.nan,
@@ -172,9 +307,13 @@ def dataset_tables(conds, run, datasets, convergence, measurement: dict | None =
                                if len(log) else np.nan),
                 targets_finished=finished, control_steps=steps, chain_seconds=seconds,
                 trials_per_chain_second=n_trials / seconds if seconds > 0 else np.nan,
-                wall_equivalent_s=wall_eq,
+                wall_equivalent_s=wall_eq if len(log) else np.nan,
                 trials_per_wall_second=n_trials / wall_eq if wall_eq > 0 else np.nan,
-                c_step_us=c_step * 1e6,
-                efficiency=physics_floor_efficiency(steps, c_step, wall_eq, cores)))
+                c_step_us=physics / steps_floor * 1e6 if steps_floor else np.nan,
+                efficiency=(physics_floor_efficiency(physics, 1.0, wall_floor, cores)
+                            if steps_floor else np.nan),
+                efficiency_known=wall_floor / wall_eq if wall_eq > 0 else np.nan))
     summary = pd.DataFrame(rows, columns=SUMMARY_COLUMNS).astype({"control_steps": "Int64"})
-    return summary, pd.DataFrame(by_target, columns=BY_TARGET_COLUMNS).astype({"n_walking": "Int64"})
+    return (summary,
+            pd.DataFrame(by_target, columns=BY_TARGET_COLUMNS).astype({"n_walking": "Int64"}),
+            pd.DataFrame(by_machine, columns=BY_MACHINE_COLUMNS).astype({"control_steps": "Int64"}))

@@ -1,4 +1,5 @@
 """Tests of reflexlib.analysis: CoT curves, ∫CoT, rankings, gait cycles, human data."""
+import json
 from pathlib import Path
 
 import numpy as np
@@ -287,12 +288,12 @@ def study(tmp_path):
     return tmp_path, conds
 
 
-def _tables(root, conds, measurement=None):
+def _tables(root, conds, floors=None, cores=np.nan):
     from reflexlib import datasets as dsm
     data = {(c, s): dsm.load_dataset(root, c, s) for c in conds for s in conds[c].seeds}
     conv = {(c, s, d): g for c in conds for s in conds[c].seeds for d in ("up", "down")
             if (g := dsm.load_convergence(root, c, s, d)) is not None}
-    return dsm.dataset_tables(conds, list(conds), data, conv, measurement)
+    return dsm.dataset_tables(conds, list(conds), data, conv, floors, cores)
 
 
 def _efficiency_benchmark():
@@ -312,27 +313,30 @@ def test_physics_floor_efficiency_formula():
 
 
 def test_dataset_timing_and_efficiency_on_a_chain_folder(study):
-    """Trials 16 / 8 / 6 of 30, the longest chain (normal 2 up) 90 s: 2-core wall equivalents
-    48 / 24 / 18 s; efficiency = steps × c_step / (wall equivalent × cores)."""
+    """Chain-seconds 110 / 100 / 30 of 240, the longest chain (normal 2 up) 90 s: 2-core wall
+    equivalents 41.25 / 37.5 / 11.25 s (the chains shared the cores side by side: each held them
+    for its seconds, whatever its trials cost); efficiency = steps × c_step / (wall equivalent ×
+    cores)."""
     root, conds = study
     m = _efficiency_benchmark().efficiency(root, 1e-3, 2)                      # what --json writes, c_step given
     assert m["wall_s"] == 90.0 and m["efficiency"] == pytest.approx(18.6 / 180)
-    s = _tables(root, conds, m)[0].set_index(["condition", "dataset"])
+    s = _tables(root, conds, {"": m["c_step_s"]}, m["cores"])[0].set_index(["condition", "dataset"])   # no chain.log: CPU ""
     assert s["n_trials"].tolist() == [16, 8, 6]
     assert s["control_steps"].tolist() == [6500, 9100, 3000]
     assert s["chain_seconds"].tolist() == [110.0, 100.0, 30.0]
     assert s.loc[("normal", 1), "trials_per_chain_second"] == pytest.approx(16 / 110)
-    assert s["wall_equivalent_s"].tolist() == pytest.approx([48.0, 24.0, 18.0])
-    assert s["trials_per_wall_second"].tolist() == pytest.approx([30 / 90] * 3)
-    assert s["efficiency"].tolist() == pytest.approx([6.5 / 96, 9.1 / 48, 3.0 / 36])
+    assert s["wall_equivalent_s"].tolist() == pytest.approx([41.25, 37.5, 11.25])
+    assert s["trials_per_wall_second"].tolist() == pytest.approx([16 / 41.25, 8 / 37.5, 6 / 11.25])
+    assert s["efficiency"].tolist() == pytest.approx([6.5 / 82.5, 9.1 / 75, 3.0 / 22.5])
     assert s["c_step_us"].tolist() == pytest.approx([1000.0] * 3)
+    assert s["efficiency_known"].tolist() == [1.0] * 3
     # the datasets' efficiencies, weighted by their wall shares, are the study's
     assert (s["efficiency"] * s["wall_equivalent_s"]).sum() / m["wall_s"] == pytest.approx(m["efficiency"])
     # walking fraction over the finished targets' trials: normal 1 has 6 samples in 12 trials
     assert s.loc[("normal", 1), ["n_walking", "walking_fraction", "targets_finished"]].tolist() == [6, 0.5, 2]
     none = _tables(root, conds)[0]                           # no measurement: not measured
     assert none["efficiency"].isna().all() and none["c_step_us"].isna().all()
-    assert none["wall_equivalent_s"].tolist() == pytest.approx([48.0, 24.0, 18.0])
+    assert none["wall_equivalent_s"].tolist() == pytest.approx([41.25, 37.5, 11.25])
 
 
 def test_search_step_cost_runs_the_next_generation_of_each_unfinished_chain(tmp_path):
@@ -392,13 +396,92 @@ def test_window_floor_sampled_with_the_study_stopped(study):
     assert state != "T"                                           # continued after the last sample
 
 
-def test_the_measurement_is_read_from_the_results_folder(study):
+def test_the_measurements_are_read_from_the_results_folder_and_give_a_floor_per_cpu(study):
+    """Every benchmarks/study_efficiency*.json, in name order; per CPU the median of its floors
+    (a measurement naming no CPU gives none)."""
     from reflexlib import datasets as dsm
     root, _ = study
-    assert dsm.read_measurement(root) is None
-    (root / dsm.EFFICIENCY_JSON).parent.mkdir(parents=True)
-    (root / dsm.EFFICIENCY_JSON).write_text('{"c_step_s": 0.0002, "cores": 2}')
-    assert dsm.read_measurement(root) == {"c_step_s": 0.0002, "cores": 2}
+    assert dsm.read_measurements(root) == [] and dsm.floors_by_cpu([]) == {}
+    folder = (root / dsm.EFFICIENCY_JSON).parent
+    folder.mkdir(parents=True)
+    for name, c, cpu in (("study_efficiency_2026-12-16T1835_xeon", 3e-4, "Xeon"),
+                         ("study_efficiency_2026-12-16T2112_xeon", 1e-4, "Xeon"),
+                         ("study_efficiency_2026-12-17T1545_epyc", 2e-4, "EPYC"),
+                         ("study_efficiency", 5e-4, "Xeon"), ("study_efficiency_old", 9e-4, None)):
+        (folder / f"{name}.json").write_text(json.dumps({"c_step_s": c, "cores": 2, "measured": {"cpu": cpu}}))
+    (folder / "other.json").write_text('{"c_step_s": 1.0}')
+    ms = dsm.read_measurements(root)
+    assert [m["c_step_s"] for m in ms] == [5e-4, 3e-4, 1e-4, 2e-4, 9e-4]
+    assert dsm.floors_by_cpu(ms) == {"Xeon": pytest.approx(3e-4), "EPYC": pytest.approx(2e-4)}
+
+
+_SETTINGS = "120 trials: ChainSettings(targets=(1.3, 1.4), generations=3, popsize=2)"
+
+
+def _log(*runs):
+    """A chain.log of runs, each (machine line or None, resumed (v, gen) or None, progress lines)."""
+    lines = []
+    for machine, resumed, progress in runs:
+        lines.append(_SETTINGS)
+        if machine:
+            lines.append(f"run on vm: {machine}, 2 CPUs, numpy's OpenBLAS Haswell kernels")
+        if resumed == "complete":
+            lines.append("chain already complete: writing its dataset again from parts")
+        elif resumed:
+            lines.append(f"resumed at target {int(resumed[0] > 1.3)} ({resumed[0]:.3f} m/s), generation {resumed[1]}")
+        lines += [f"target {v:.2f} gen {g + 1:3d}/3 best f -1.0" for v, g in progress]
+    return "\n".join(lines) + "\n"
+
+
+def test_each_generation_gets_the_cpu_of_the_run_that_computed_it(study):
+    """Runs are read from their boundaries: run 1 from row 0, each later one from the row its
+    'resumed at' line names (progress lines lost in between change nothing); a run's 'run on'
+    line names its CPU, else the condition's machines.json, else none; a finished chain written
+    again computes no row."""
+    from reflexlib import datasets as dsm
+    root, _ = study
+    conv = pd.read_csv(root / "normal/chains/seed1_up/convergence.csv")        # 1.3 × 3, 1.4 × 2
+    text = _log((None, None, [(1.3, 0)]),                      # run 1: rows 0-1 (one line lost)
+                (None, (1.3, 2), [(1.3, 2), (1.4, 0)]),        # run 2: rows 2-3, CPU from the record
+                ("AMD EPYC", (1.4, 1), []),                    # run 3: row 4, its lines all lost
+                ("AMD EPYC", "complete", []))                  # run 4: none
+    runs = dsm.chain_runs(text, conv, {"runs": {"2": "Xeon", "3": "ignored: the line says"}})
+    assert [(r["run"], r["cpu"], r["first_row"]) for r in runs] == [
+        (1, None, 0), (2, "Xeon", 2), (3, "AMD EPYC", 4), (4, "AMD EPYC", 5)]
+    (root / "normal/chains/seed1_up/chain.log").write_text(text)
+    (root / "normal/chains" / dsm.MACHINES_JSON).write_text('{"runs": {"2": "Xeon"}}')
+    got = dsm.load_convergence(root, "normal", 1, "up")
+    assert got["run"].tolist() == [1, 1, 2, 2, 3]
+    assert got["cpu"].fillna("").tolist() == ["", "", "Xeon", "Xeon", "AMD EPYC"]
+    assert "cpu" not in dsm.load_convergence(root, "normal", 1, "down")      # no chain.log
+
+
+def test_efficiency_per_machine_with_its_own_floor(study):
+    """Normal 1 up ran 2 generations on an unrecorded CPU, 2 on a Xeon, 1 on an EPYC (10 s,
+    1000 steps each; the other chains on no recorded CPU): per machine its wall is the longest
+    chain's seconds there and the dataset's share of the chain-seconds there; the efficiency counts the
+    machines with a floor only, efficiency_known is their share of the wall."""
+    from reflexlib import datasets as dsm
+    root, conds = study
+    conv = pd.read_csv(root / "normal/chains/seed1_up/convergence.csv")
+    (root / "normal/chains/seed1_up/chain.log").write_text(
+        _log((None, None, []), ("Xeon", (1.3, 2), []), ("EPYC", (1.4, 1), [])))
+    s, _, by = _tables(root, conds, {"Xeon": 2e-3, "EPYC": 1e-3}, 2)
+    s, by = s.set_index(["condition", "dataset"]), by.set_index(["condition", "dataset", "cpu"])
+    # chain-seconds on no recorded CPU: normal 1 20 + 60, normal 2 90 + 10, other 30 = 210; that
+    # wall is the longest chain's there: normal 2 up, 90 s; on each CPU only normal 1 up
+    assert by.loc[("normal", 1, "not recorded"), "wall_equivalent_s"] == pytest.approx(80 / 210 * 90)
+    assert by.loc[("normal", 1, "Xeon"), ["generations", "control_steps", "wall_equivalent_s"]].tolist() == [2, 2000, 20.0]
+    assert by.loc[("normal", 1, "Xeon"), "efficiency"] == pytest.approx(2000 * 2e-3 / (20 * 2))
+    assert by.loc[("normal", 1, "EPYC"), "efficiency"] == pytest.approx(1000 * 1e-3 / (10 * 2))
+    assert np.isnan(by.loc[("normal", 1, "not recorded"), "efficiency"])
+    r = s.loc[("normal", 1)]
+    assert r["wall_equivalent_s"] == pytest.approx(80 / 210 * 90 + 30)
+    assert r["efficiency"] == pytest.approx((2000 * 2e-3 + 1000 * 1e-3) / (30 * 2))
+    assert r["c_step_us"] == pytest.approx((2000 * 2e-3 + 1000 * 1e-3) / 3000 * 1e6)
+    assert r["efficiency_known"] == pytest.approx(30 / (80 / 210 * 90 + 30))
+    assert s.loc[("normal", 2), "efficiency_known"] == 0 and np.isnan(s.loc[("normal", 2), "efficiency"])
+    assert len(conv) == 5
 
 
 def test_walking_by_target_beside_the_published_normal_1(study):
@@ -425,7 +508,7 @@ def test_walking_fractions_leave_the_injected_start_mean_out(tmp_path):
     _chain(tmp_path, "normal", "seed1_up", [(1.3, 3)], 1000, 10.0, [(1.3, [1.2, 1.25, 1.3, 1.28])],
            injected=True)
     _chain(tmp_path, "normal", "seed1_down", [(1.2, 3)], 1000, 10.0, [(1.2, [1.2])])
-    s, w = _tables(tmp_path, {"normal": SimpleNamespace(seeds=(1,), popsize=2)})
+    s, w, _ = _tables(tmp_path, {"normal": SimpleNamespace(seeds=(1,), popsize=2)})
     w = w.set_index(["chain", "target"])
     assert w.loc[("up", 1.3), "walking_fraction"] == pytest.approx(4 / 5)
     assert w.loc[("down", 1.2), "walking_fraction"] == pytest.approx(1 / 6)

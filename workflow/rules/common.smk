@@ -1,4 +1,5 @@
 # Shared names and checks. Conditions are data (config.yaml); everything below follows from them.
+import glob
 import json
 import os
 import shlex

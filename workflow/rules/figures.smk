@@ -50,8 +50,10 @@ rule nb_dataset:
         # each chain's summary.json: written after its convergence.csv, which the notebook reads
         chains=lambda w: [f"{R}/{c}/chains/seed{s}_{d}/summary.json" for c in SEARCHED for s in seeds(c)
                           for d in ("up", "down")],
-        # the committed step-cost measurement of the efficiency column, once there is one
-        efficiency=lambda w: [p] if os.path.exists(p := f"{R}/benchmarks/study_efficiency.json") else [],
+        # the committed step-cost measurements of the efficiency column (one per window measured,
+        # named by date and CPU) and the record of the chains' early runs' CPUs, where there are
+        efficiency=lambda w: sorted(glob.glob(f"{R}/benchmarks/study_efficiency*.json")),
+        machines=lambda w: [p for c in SEARCHED if os.path.exists(p := f"{R}/{c}/chains/machines.json")],
     output:
         nb=f"{NB}/01_dataset.ipynb",
         fig6=shown(f"{FIGS}/fig06_dataset.png", "fig06", DATASETS),

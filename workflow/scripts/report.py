@@ -113,7 +113,7 @@ DS_SAMPLES = ["condition", "dataset", "n_trials", "n_walking", "walking_fraction
               "speed_max", "cot_median", "targets_finished"]
 DS_TIMING = ["condition", "dataset", "n_trials", "control_steps", "chain_seconds",
              "trials_per_chain_second", "wall_equivalent_s", "trials_per_wall_second", "c_step_us",
-             "efficiency"]
+             "efficiency", "efficiency_known"]
 
 
 def per_target_table(wt) -> pd.DataFrame | None:
@@ -162,9 +162,11 @@ if HAS_DATASETS:
     s += ["Samples (`tables/dataset_summary.csv`; walking fraction of the counted trials of the "
           "finished targets):\n", md(ds, cols=DS_SAMPLES),
           "Time (issue 12, \"Measured, not extrapolated\"): control steps and seconds of both "
-          "chains; the 2-core wall equivalent is the dataset's share of the study's trials × the "
-          "study's wall (its longest chain); efficiency = control steps × the bare step cost "
-          "(`benchmarks/study_efficiency.json`) / (wall equivalent × cores).\n",
+          "chains; per machine (CPU), the 2-core wall equivalent is the dataset's share of the "
+          "study's trials there × the study's wall there (its longest chain), summed; efficiency = "
+          "Σ control steps × that CPU's bare step cost (median of `benchmarks/study_efficiency*.json`) "
+          "/ (wall equivalent × cores), over the machines with a measured cost "
+          "(`efficiency_known`: their share of the wall; `tables/dataset_efficiency_by_machine.csv`).\n",
           md(ds, cols=DS_TIMING),
           "Walking fraction per target, ours per dataset beside the published normal 1 "
           "(`tables/dataset_walking_by_target.csv`):\n", fig("fig06_walking_by_target", "per target"),
