@@ -43,7 +43,7 @@ from .claims import PAPER_PER_TARGET
 from .search import read_part
 
 __all__ = ["EFFICIENCY_JSON", "MACHINES_JSON", "PUBLISHED_CONDITION", "physics_floor_efficiency",
-           "read_measurement", "read_measurements", "floors_by_cpu", "chain_runs", "load_dataset",
+           "read_measurements", "floors_by_cpu", "chain_runs", "load_dataset",
            "load_convergence", "study_wall", "dataset_tables", "SUMMARY_COLUMNS", "WALL_TIME_COLUMNS",
            "BY_TARGET_COLUMNS", "BY_MACHINE_COLUMNS"]
 
@@ -138,20 +138,18 @@ def chain_runs(log_text: str, convergence: pd.DataFrame, ledger: dict | None = N
     for r in runs:
         if r["complete"]:
             first = n
-        elif r["resumed"] is None:
-            first = 0 if r["run"] == 1 else None
+        elif r["resumed"] is None:      # a new search (the first run, or a folder emptied)
+            first = 0
         else:
             hit = np.flatnonzero(np.isclose(t, r["resumed"][0]) & (g == r["resumed"][1]))
             first = int(hit[0]) if len(hit) else n
         out.append({"run": r["run"], "cpu": r["cpu"] or known.get(str(r["run"])), "first_row": first})
-    for i in range(len(out) - 1, -1, -1):          # a new search after the first (folder emptied)
-        if out[i]["first_row"] is None:
-            out[i]["first_row"] = 0
     return out
 
 
 def _runs_of_rows(runs: list[dict], n: int) -> tuple[np.ndarray, list]:
-    """Per convergence row, the run that computed it and that run's CPU (None: unknown)."""
+    """Per convergence row, the run that computed it and that run's CPU (None: unknown); of two
+    runs from one row (a run stopped before its first generation, a new search), the later."""
     run, cpu = np.zeros(n, int), [None] * n
     for r in sorted(runs, key=lambda r: (r["first_row"], r["run"])):
         run[r["first_row"]:] = r["run"]
