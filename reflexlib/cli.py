@@ -207,6 +207,7 @@ def cmd_status(args) -> int:
     import time as _time
     from pathlib import Path
     from .progress import PLAN, items_eta, progress_line, study_status
+    from .search import LOST_WALKING
     root = Path(args.results)
     if not root.is_dir():
         raise ValueError(f"no results folder {root}")
@@ -230,6 +231,9 @@ def cmd_status(args) -> int:
             first = "-" if d["first_walker"] is None else d["first_walker"]
             print(f"    {t:.2f} m/s: {d['generations']:3d} generations, walking {d['walking_fraction']:6.1%}, "
                   f"first walker in generation {first}")
+        if c.get("without_walker", 0) >= LOST_WALKING:
+            print(f"    lost walking: no trial walked in the last {c['without_walker']} generations; "
+                  "the chain gains no sample again (README: \"A chain can lose walking\")")
     for kind, p in st["products"].items():
         under_way = (f" (the missing ones' jobs: {p['items']}/{p['items_total']} gaits{items_eta(p)})"
                      if p["items_total"] else "")

@@ -83,6 +83,7 @@ from .trial import Setup, evaluate
 __all__ = ["ChainSettings", "run_chain", "chain_targets", "speed_targets", "carry_over", "sampling_covariance",
            "DATASET_COLUMNS", "DATASET_DTYPES", "read_part", "ChainError", "CheckpointMismatch", "ChainDamaged", "ChainLocked",
            "read_dataset", "new_strategy", "cma_strategy", "ask_in_bounds", "injected", "MAX_REDRAWS", "MIN_POPSIZE",
+           "LOST_WALKING",
            "INJECT_START",
            "chain_lock", "load_checkpoint", "verify_parts", "start_chain", "finish_target", "chain_status",
            "finish_chain", "noise_seed"]
@@ -95,6 +96,10 @@ DATASET_DTYPES = {c: "int64" if c in ("generation", "index", "seed")
 #: 4: rejection sampling without pycma's bound transform (3 of issue 10), and the checkpoint
 #: records its parts' hashes and the physics fingerprint of the code (3 of issue 11).
 CHECKPOINT_VERSION = 4
+#: Generations in a row without a walking trial after which `reflexlib status` says a chain has
+#: lost walking (seed 1 down of the normal study: none of 300 at 0.8 m/s; the slowest recovery
+#: seen, seed 2 down at 0.9 m/s, had walkers in 1.8% of its first 50 generations' trials).
+LOST_WALKING = 50
 #: Draws per candidate before the bounds are enforced by clipping (protocol.md §1).
 MAX_REDRAWS = 100
 #: The smallest λ a chain or start search takes: pycma's update needs 3 told candidates once
@@ -280,7 +285,9 @@ def chain_status(out) -> dict:
     walking samples of the counted trials (the injected start mean is not counted), the walking
     fraction per target (counted trials, as the published logs),
     simulated control steps and chain wall seconds (sums of ``convergence.csv``), trials per
-    second of chain time and the chain's ETA at that rate."""
+    second of chain time, the chain's ETA at that rate, and ``without_walker``: how many of its
+    last generations had no walking trial (a chain that has lost walking, see
+    :data:`LOST_WALKING`, gains no sample again: nothing in the protocol brings it back)."""
     out = Path(out)
     settings = json.loads((out / "settings.json").read_text()) if (out / "settings.json").exists() else None
     conv = pd.read_csv(out / "convergence.csv") if (out / "convergence.csv").exists() else pd.DataFrame()
@@ -298,6 +305,8 @@ def chain_status(out) -> dict:
                                                   if (g.w > 0).any() else None))
     seconds = float(conv["seconds"].sum()) if len(conv) else 0.0
     rate = done / seconds if seconds > 0 else float("nan")
+    walked = np.flatnonzero(walking.to_numpy() > 0) if len(conv) else np.zeros(0, int)
+    without = len(conv) - 1 - int(walked[-1]) if len(walked) else len(conv)
     complete = (out / "summary.json").exists() and done == total
     return dict(folder=str(out), state="complete" if complete else "running or stopped",
                 chain=settings["chain"], seed=settings["seed"], trials_done=done, trials=total,
@@ -307,7 +316,7 @@ def chain_status(out) -> dict:
                 trials_counted=int(counted.sum()) if isinstance(counted, pd.Series) else done,
                 walking_samples=int(walking.sum()) if len(conv) else 0, per_target=per_target,
                 control_steps=int(conv["steps"].sum()) if "steps" in conv else None,
-                seconds=seconds, trials_per_s=rate,
+                seconds=seconds, trials_per_s=rate, without_walker=without,
                 eta_s=(total - done) / rate if rate == rate and rate > 0 else float("nan"))
 
 

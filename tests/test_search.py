@@ -513,3 +513,29 @@ def test_a_target_without_walkers_keeps_the_dataset_numeric(tmp_path):
         old[c] = old[c].astype("int64")
     write_parquet(old, tmp_path / "old.parquet")
     assert (tmp_path / "old.parquet").read_bytes() == (tmp_path / "00_target_1.200.parquet").read_bytes()
+
+
+def test_status_says_when_a_chain_has_lost_walking(tmp_path):
+    """A chain whose last LOST_WALKING generations had no walker is flagged (seed 1 down of the
+    normal study at 0.8 m/s); one walker in the last generation clears it."""
+    from reflexlib.search import LOST_WALKING, chain_status
+    out = tmp_path / "results" / "normal" / "chains" / "seed1_down"
+    out.mkdir(parents=True)
+    (out / "settings.json").write_text(json.dumps(dict(popsize=4, generations=100, targets=[0.9, 0.8],
+                                                       chain="down", seed=1)))
+    walking = [0.5] * 100 + [0.25] + [0.0] * (LOST_WALKING + 9)
+    log = pd.DataFrame(dict(target=[0.9] * 100 + [0.8] * (LOST_WALKING + 10),
+                            generation=list(range(100)) + list(range(LOST_WALKING + 10)),
+                            walking=walking, injected=0, steps=100, seconds=1.0))
+    log.to_csv(out / "convergence.csv", index=False)
+    assert chain_status(out)["without_walker"] == LOST_WALKING + 9
+
+    def status():
+        r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(tmp_path / "results")],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        return r.stdout
+    assert f"lost walking: no trial walked in the last {LOST_WALKING + 9} generations" in status()
+    log.loc[len(log) - 1, "walking"] = 0.25
+    log.to_csv(out / "convergence.csv", index=False)
+    assert chain_status(out)["without_walker"] == 0 and "lost walking" not in status()
