@@ -58,8 +58,8 @@ PUBLISHED_CONDITION = "normal"
 """The condition whose chains the published per-target numbers (normal 1) describe."""
 CHAINS = ("up", "down")
 LOG_COLUMNS = ["target", "generation", "best_f", "mean_f", "walking", "sigma", "steps", "seconds", "chain"]
-#: the columns of the summary that measure wall time, so differ from one run of the same study to
-#: the next (everything else is a function of the study's data)
+#: the columns of the summary (and of the by-machine table) that measure wall time, so differ from
+#: one run of the same study to the next (everything else is a function of the study's data)
 WALL_TIME_COLUMNS = ("chain_seconds", "trials_per_chain_second", "wall_equivalent_s",
                      "trials_per_wall_second", "c_step_us", "efficiency", "efficiency_known")
 SUMMARY_COLUMNS = ["condition", "dataset", "n_trials", "n_walking", "walking_fraction", "speed_min",

@@ -130,9 +130,11 @@ def differences(a: Path, b: Path) -> list[str]:
             same = pd.read_parquet(pa).equals(pd.read_parquet(pb))
         elif parts[-1] == "convergence.csv":     # a chain's log; its "seconds" column is wall time
             same = pd.read_csv(pa).drop(columns="seconds").equals(pd.read_csv(pb).drop(columns="seconds"))
-        elif parts[-1] == "dataset_summary.csv":  # notebook 01's table: its timing is wall time
-            same = (pd.read_csv(pa).drop(columns=list(WALL_TIME_COLUMNS))
-                    .equals(pd.read_csv(pb).drop(columns=list(WALL_TIME_COLUMNS))))
+        elif parts[-1] in ("dataset_summary.csv", "dataset_efficiency_by_machine.csv"):
+            # notebook 01's tables: their timing is wall time
+            ta, tb = pd.read_csv(pa), pd.read_csv(pb)
+            timing = [c for c in WALL_TIME_COLUMNS if c in ta.columns]
+            same = ta.drop(columns=timing).equals(tb.drop(columns=timing))
         elif parts[-1] == "summary.json":        # a finished chain; "wall_seconds" is wall time
             ja, jb = (json.loads(p.read_text()) for p in (pa, pb))
             same = {**ja, "wall_seconds": 0} == {**jb, "wall_seconds": 0}
