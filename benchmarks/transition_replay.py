@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import pickle
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -103,7 +102,6 @@ def main(argv=None):
         except KeyboardInterrupt:
             pass
         state = pickle.loads((out / "checkpoint.pkl").read_bytes())
-        shutil.rmtree(out)
     assert (state["k"], state["gen"]) == (k, S.generations), (state["k"], state["gen"])
     # the replayed generations gen0 .. G-1 against the committed log's, bit for bit
     mine = pd.DataFrame(state["convergence"])

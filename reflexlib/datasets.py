@@ -208,14 +208,17 @@ def _cpu(log: pd.DataFrame) -> pd.Series:
     return log["cpu"].where(log["cpu"].notna(), "").astype(str)
 
 
+def _chain_seconds(convergence) -> pd.DataFrame:
+    """The chains' seconds per CPU (rows, ``""``: unknown) and chain (columns; NaN: none there)."""
+    if not convergence:
+        return pd.DataFrame(dtype=float)
+    return pd.concat([g["seconds"].groupby(_cpu(g)).sum() for g in convergence.values()], axis=1)
+
+
 def study_wall(convergence) -> dict:
     """The study's wall seconds per CPU (``""``: unknown): the longest chain's seconds there (the
     chains run side by side, so the longest one's generations span the study's time)."""
-    walls = {}
-    for g in convergence.values():
-        for cpu, sec in g["seconds"].groupby(_cpu(g)).sum().items():
-            walls[cpu] = max(walls.get(cpu, 0.0), float(sec))
-    return walls
+    return _chain_seconds(convergence).max(axis=1).to_dict()
 
 
 def _published(cond: str, chain: str, target: float) -> tuple:
@@ -246,11 +249,8 @@ def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None
     over the machines with a floor c_m; ``efficiency_known`` is their share of the dataset's wall
     equivalent, ``c_step_us`` their steps-weighted floor."""
     floors = floors or {}
-    study_seconds = {}
-    for g in convergence.values():
-        for cpu, sec in g["seconds"].groupby(_cpu(g)).sum().items():
-            study_seconds[cpu] = study_seconds.get(cpu, 0.0) + float(sec)
-    walls = study_wall(convergence)
+    per_chain = _chain_seconds(convergence)
+    walls, study_seconds = per_chain.max(axis=1), per_chain.sum(axis=1)     # study_wall; all chains'
     rows, by_target, by_machine = [], [], []
     for c in run:
         cond = conds[c]

@@ -81,10 +81,9 @@ from .storage import write_atomic
 from .trial import Setup, evaluate
 
 __all__ = ["ChainSettings", "run_chain", "chain_targets", "speed_targets", "carry_over", "sampling_covariance",
-           "DATASET_COLUMNS", "DATASET_DTYPES", "read_part", "ChainError", "CheckpointMismatch", "ChainDamaged", "ChainLocked",
-           "read_dataset", "new_strategy", "cma_strategy", "ask_in_bounds", "injected", "MAX_REDRAWS", "MIN_POPSIZE",
-           "LOST_WALKING",
-           "INJECT_START",
+           "DATASET_COLUMNS", "DATASET_DTYPES", "read_part", "ChainError", "CheckpointMismatch",
+           "ChainDamaged", "ChainLocked", "read_dataset", "new_strategy", "cma_strategy", "ask_in_bounds",
+           "injected", "MAX_REDRAWS", "MIN_POPSIZE", "LOST_WALKING", "INJECT_START",
            "chain_lock", "load_checkpoint", "verify_parts", "start_chain", "finish_target", "chain_status",
            "finish_chain", "noise_seed"]
 
