@@ -29,6 +29,11 @@ unknown CPU counts in the wall and trials, not in the efficiency.
 Per chain target the walking fraction and speed median, beside the published ones (normal 1,
 :data:`reflexlib.claims.PAPER_PER_TARGET`) for the normal condition; per dataset and machine the
 efficiency's terms (``by_machine``).
+
+A chain that lost walking and was replaced by a chain of another seed (its record
+``<condition>/chains/replaced.json``, :class:`reflexlib.study.ReplacedChain`) is in no dataset; its log is kept
+under the key ``(condition, dataset, lost(chain))``, so its seconds count in the study's wall, and
+:func:`replaced_table` lists it per target.
 """
 from __future__ import annotations
 
@@ -45,7 +50,7 @@ from .search import read_part
 __all__ = ["EFFICIENCY_JSON", "MACHINES_JSON", "PUBLISHED_CONDITION", "physics_floor_efficiency",
            "read_measurements", "floors_by_cpu", "chain_runs", "load_dataset",
            "load_convergence", "study_wall", "dataset_tables", "SUMMARY_COLUMNS", "WALL_TIME_COLUMNS",
-           "BY_TARGET_COLUMNS", "BY_MACHINE_COLUMNS"]
+           "BY_TARGET_COLUMNS", "BY_MACHINE_COLUMNS", "lost", "replaced_table", "REPLACED_COLUMNS"]
 
 EFFICIENCY_JSON = Path("benchmarks") / "study_efficiency.json"
 """Where, under a results folder, ``study_efficiency.py --json`` writes by default; the dataset
@@ -68,6 +73,8 @@ SUMMARY_COLUMNS = ["condition", "dataset", "n_trials", "n_walking", "walking_fra
                    "trials_per_wall_second", "c_step_us", "efficiency", "efficiency_known"]
 BY_MACHINE_COLUMNS = ["condition", "dataset", "cpu", "generations", "control_steps", "chain_seconds",
                       "wall_equivalent_s", "c_step_us", "efficiency"]
+REPLACED_COLUMNS = ["condition", "dataset", "chain", "lost_chain", "replaced_by", "target", "generations",
+                    "n_trials", "walking_fraction", "control_steps", "chain_seconds", "why"]
 BY_TARGET_COLUMNS = ["condition", "dataset", "chain", "target", "generations", "n_trials", "n_walking",
                      "walking_fraction", "best_f_final", "speed_median", "published_walking_fraction",
                      "published_speed_median"]
@@ -157,18 +164,20 @@ def _runs_of_rows(runs: list[dict], n: int) -> tuple[np.ndarray, list]:
     return run, cpu
 
 
-def load_dataset(results, cond: str, seed: int):
+def load_dataset(results, cond: str, seed: int, folders: dict | None = None):
     """``(samples, known)``: the merged dataset ``<cond>/datasets/seed<seed>.parquet`` with
     ``known`` None (every logged target's samples are in it), or, for a study in progress, the
-    finished parts of its two chains with ``known`` the set of ``(chain, target)`` they hold;
-    ``(None, set())`` when there is neither."""
+    finished parts of its two chains (``folders`` {direction: chain folder name},
+    :meth:`reflexlib.study.Condition.chain_folders`; default ``seed<seed>_<direction>``) with
+    ``known`` the set of ``(chain, target)`` they hold; ``(None, set())`` when there is neither."""
     R = Path(results) / cond
     merged = R / "datasets" / f"seed{seed}.parquet"
     if merged.exists():
         return pd.read_parquet(merged), None
+    folders = folders or {d: f"seed{seed}_{d}" for d in CHAINS}
     frames, known = [], set()
     for d in CHAINS:
-        for part in sorted((R / "chains" / f"seed{seed}_{d}" / "parts").glob("*_target_*.parquet")):
+        for part in sorted((R / "chains" / folders[d] / "parts").glob("*_target_*.parquet")):
             frames.append(read_part(part))
             known.add((d, round(float(part.stem.split("_target_")[1]), 3)))
     return (pd.concat(frames, ignore_index=True) if frames else None), known
@@ -188,6 +197,33 @@ def load_convergence(results, cond: str, seed: int, chain: str) -> pd.DataFrame 
                           json.loads(ledger.read_text()) if ledger.exists() else None)
         conv["run"], conv["cpu"] = _runs_of_rows(runs, len(conv))
     return conv
+
+
+def lost(chain: str) -> str:
+    """The convergence key's chain name of a replaced (lost) chain: ``"down (lost)"``."""
+    return f"{chain} (lost)"
+
+
+def replaced_table(conds, run, convergence) -> pd.DataFrame:
+    """Per replaced chain (the record ``chains/replaced.json``) and target: its generations,
+    trials, walking fraction of the counted trials (from its log, key ``(cond, dataset, lost(chain))``), control
+    steps and seconds, the seed that replaced it and why."""
+    rows = []
+    for c in run:
+        cond = conds[c]
+        for r in cond.replaced:
+            log = convergence.get((c, r.dataset, lost(r.chain)))
+            if log is None:
+                continue
+            for t, g in log.groupby("target", sort=False):
+                n_c = _counted(g, cond.popsize)
+                rows.append(dict(condition=c, dataset=r.dataset, chain=r.chain, lost_chain=r.lost,
+                                 replaced_by=f"seed{r.seed}_{r.chain}", target=t, generations=len(g),
+                                 n_trials=len(g) * cond.popsize,
+                                 walking_fraction=float((g["walking"] * n_c).sum() / n_c.sum()),
+                                 control_steps=_sum(g, "steps"), chain_seconds=_sum(g, "seconds"),
+                                 why=r.why))
+    return pd.DataFrame(rows, columns=REPLACED_COLUMNS).astype({"control_steps": "Int64"})
 
 
 def _sum(log: pd.DataFrame, col: str) -> float:
@@ -233,8 +269,9 @@ def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None
 
     ``conds`` maps a condition's name to its :class:`reflexlib.study.Condition`; ``datasets``
     maps ``(cond, seed)`` to :func:`load_dataset`'s ``(samples, known)``; ``convergence`` maps
-    ``(cond, seed, chain)`` to a chain's log (:func:`load_convergence`). The study is every chain
-    in ``convergence``. A target's samples count only when ``known`` holds it (an unfinished
+    ``(cond, dataset, chain)`` to the log of the dataset's chain (:func:`load_convergence`; a
+    replaced chain's under :func:`lost`, in no dataset). The study is every chain in
+    ``convergence``. A target's samples count only when ``known`` holds it (an unfinished
     target's samples are in its chain's checkpoint): its ``n_walking`` is NaN otherwise, and a
     dataset's walking fraction is over the trials of its finished targets. ``floors``: the bare
     control-step cost (s) per CPU (:func:`floors_by_cpu`; key ``""`` for generations of no

@@ -9,22 +9,26 @@ workflow's scripts pass to :mod:`reflexlib.search`, :mod:`reflexlib.pwls` and
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 
 from . import params as P
 from .controller import DELAYS
 from .gait import GaitProtocol
 from .model import BODIES, Body
+from .paths import resolve
 from .search import ChainSettings, speed_targets
 from .start import StartSettings
 from .trial import Setup
 
-__all__ = ["Condition", "condition", "body_from_config", "families", "format_A",
-           "FAMILIES", "PAPER_STARTS", "start_of"]
+__all__ = ["Condition", "ReplacedChain", "condition", "body_from_config", "families", "format_A",
+           "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "replaced_chains", "start_of"]
 
 #: Gait families of one dataset: the A series (Fig 10), the 56 single substitutions (Figs 11–12),
 #: the circuits (Fig 14).
 FAMILIES = ("A", "substitution", "circuits")
+#: a condition's record of its chains that lost walking and their replacements, in its chains folder
+REPLACED_JSON = "replaced.json"
 
 
 def body_from_config(spec) -> Body:
@@ -49,6 +53,22 @@ def format_A(A: float) -> str:
 
 
 @dataclass(frozen=True)
+class ReplacedChain:
+    """A dataset's chain that lost walking and the chain of another seed that stands in for it
+    (:func:`replaced_chains`; README, "A chain can lose walking")."""
+
+    dataset: int
+    chain: str
+    seed: int
+    why: str
+
+    @property
+    def lost(self) -> str:
+        """The lost chain's folder name."""
+        return f"seed{self.dataset}_{self.chain}"
+
+
+@dataclass(frozen=True)
 class Condition:
     name: str
     setup: Setup
@@ -70,6 +90,20 @@ class Condition:
     modulators: dict | None = None
     #: the start search's settings (config start_search) when rule start finds the start gait
     start_search: dict | None = None
+    #: chains that lost walking, each with the chain of another seed that stands in for it
+    replaced: tuple = ()
+
+    def chain_seed(self, dataset: int, direction: str) -> int:
+        """The seed of the ``direction`` chain of dataset ``dataset``: the dataset's own seed, or
+        its replacement's (:class:`ReplacedChain`)."""
+        for r in self.replaced:
+            if r.dataset == int(dataset) and r.chain == direction:
+                return r.seed
+        return int(dataset)
+
+    def chain_folders(self, dataset: int) -> dict:
+        """``{direction: folder name}`` of the chains dataset ``dataset`` merges (protocol.md §1)."""
+        return {d: f"seed{self.chain_seed(dataset, d)}_{d}" for d in ("up", "down")}
 
     def chain_settings(self, seed: int, direction: str) -> ChainSettings:
         return ChainSettings(targets=self.chains[direction], generations=self.generations,
@@ -124,6 +158,39 @@ def _chains(name: str, ch: dict) -> dict:
     return out
 
 
+def replaced_chains(results, name: str, seeds: tuple) -> tuple:
+    """The :class:`ReplacedChain` entries of condition ``name``: the record
+    ``<results>/<name>/chains/replaced.json`` (:data:`REPLACED_JSON`; README, "When a chain loses
+    walking") where there is one, checked: each replaces a chain of one of ``seeds``' datasets,
+    once, by a seed that is none of the datasets' and no other replacement's. The record is a fact
+    of those results, not a setting: another results folder, or a new condition, has none."""
+    path = resolve(results) / name / "chains" / REPLACED_JSON
+    if not path.exists():
+        return ()
+    try:
+        entries = json.loads(path.read_text())["replaced"]
+        out = [ReplacedChain(int(e["dataset"]), str(e["chain"]), int(e["seed"]), str(e["why"]))
+               for e in entries]
+    except (ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"{path}: not a record of replaced chains ({type(e).__name__}: {e}); it "
+                         f"holds {{\"replaced\": [{{dataset, chain, seed, why}}, ...]}}") from None
+    used, seen = set(seeds), set()
+    for r in out:
+        where = f"{path}: {r.lost} -> seed {r.seed}"
+        if r.chain not in ("up", "down"):
+            raise ValueError(f"{where}: chain must be up or down, got {r.chain!r}")
+        if r.dataset not in seeds:
+            raise ValueError(f"{where}: dataset {r.dataset} is not one of the seeds {list(seeds)}")
+        if (r.dataset, r.chain) in seen:
+            raise ValueError(f"{where}: {r.lost} is replaced twice")
+        if r.seed in used:
+            raise ValueError(f"{where}: seed {r.seed} is already a dataset's or another "
+                             f"replacement's; a replacement needs a seed of its own")
+        used.add(r.seed)
+        seen.add((r.dataset, r.chain))
+    return tuple(out)
+
+
 def condition(config: dict, name: str) -> Condition:
     """The condition ``name`` of a (validated) config."""
     conds = config["conditions"]
@@ -165,8 +232,10 @@ def condition(config: dict, name: str) -> Condition:
         raise ValueError(f"conditions.{name}.degree {degree} is too high for the samples: a "
                          f"degree-{degree} modulator needs at least {degree + 1} target speeds, "
                          f"the chains have {n_targets}")
+    seeds = (1,) if given else tuple(int(s) for s in c["seeds"])
+    replaced = () if given else replaced_chains(config.get("results", "results"), name, seeds)
     cond = Condition(
-        name=name, setup=setup, seeds=(1,) if given else tuple(int(s) for s in c["seeds"]),
+        name=name, setup=setup, seeds=seeds, replaced=replaced,
         chains=chains, generations=int(c["generations"]), popsize=int(c["popsize"]), mu=int(c["mu"]),
         sigma0=float(c["sigma0"]), A=A, M=int(c["M"]), modulators=given,
         degree=degree, gait_targets=tuple(float(v) for v in c["gait_targets"]),

@@ -517,6 +517,70 @@ def test_walking_fractions_leave_the_injected_start_mean_out(tmp_path):
     assert s["n_walking_log"].tolist() == pytest.approx([2.5 + 3.0])
 
 
+def test_a_replaced_chain_is_in_no_dataset_and_its_seconds_stay_in_the_study(tmp_path):
+    """Dataset 1's down chain replaced by seed 4's (chains/replaced.json): the dataset merges
+    seed1_up and seed4_down, the lost seed1_down is in no dataset, its log is the record per target
+    (:func:`replaced_table`), and its seconds count in the study's wall."""
+    import json
+    from reflexlib import datasets as dsm
+    from reflexlib.study import replaced_chains
+    from types import SimpleNamespace
+    _chain(tmp_path, "normal", "seed1_up", [(1.3, 2)], 1000, 10.0, [(1.3, [1.3, 1.31])])
+    _chain(tmp_path, "normal", "seed1_down", [(1.2, 2), (1.1, 2)], 500, 50.0, [(1.2, [1.2]), (1.1, [])])
+    _chain(tmp_path, "normal", "seed4_down", [(1.2, 2)], 500, 20.0, [(1.2, [1.15, 1.18, 1.2])])
+    (tmp_path / "normal" / "chains" / "replaced.json").write_text(json.dumps(
+        {"replaced": [{"dataset": 1, "chain": "down", "seed": 4, "why": "lost walking at 1.1"}]}))
+    rep = replaced_chains(tmp_path, "normal", (1,))
+    cond = SimpleNamespace(seeds=(1,), popsize=2, replaced=rep,
+                           chain_folders=lambda s: {"up": "seed1_up", "down": "seed4_down"})
+    data = {("normal", 1): dsm.load_dataset(tmp_path, "normal", 1, cond.chain_folders(1))}
+    assert sorted(data["normal", 1][0]["speed"]) == [1.15, 1.18, 1.2, 1.3, 1.31]
+    conv = {("normal", 1, "up"): dsm.load_convergence(tmp_path, "normal", 1, "up"),
+            ("normal", 1, "down"): dsm.load_convergence(tmp_path, "normal", 4, "down"),
+            ("normal", 1, dsm.lost("down")): dsm.load_convergence(tmp_path, "normal", 1, "down")}
+    s, w, _ = dsm.dataset_tables({"normal": cond}, ["normal"], data, conv)
+    assert s["n_trials"].tolist() == [8] and s["n_walking"].tolist() == [5]
+    assert sorted(w["chain"]) == ["down", "up"]                    # the lost chain is in no dataset
+    # the study's wall is its longest chain, the lost one (200 s): dataset 1 holds 60 of 260 s of it
+    assert s["wall_equivalent_s"].tolist() == pytest.approx([60 / 260 * 200])
+    t = dsm.replaced_table({"normal": cond}, ["normal"], conv)
+    assert t["target"].tolist() == [1.2, 1.1] and t["replaced_by"].tolist() == ["seed4_down"] * 2
+    assert t["walking_fraction"].tolist() == [0.5, 0.5] and t["n_trials"].tolist() == [4, 4]
+    assert (t["lost_chain"] == "seed1_down").all() and (t["why"] == "lost walking at 1.1").all()
+
+
+@pytest.mark.parametrize("entry, names", [
+    ({"dataset": 2, "chain": "down", "seed": 4, "why": "x"}, "dataset 2 is not one of the seeds"),
+    ({"dataset": 1, "chain": "down", "seed": 3, "why": "x"}, "seed 3 is already a dataset's"),
+    ({"dataset": 1, "chain": "sideways", "seed": 4, "why": "x"}, "chain must be up or down"),
+    ({"dataset": 1, "chain": "down", "seed": 4}, "not a record of replaced chains"),
+])
+def test_a_bad_record_of_replaced_chains_names_its_file(tmp_path, entry, names):
+    import json
+    from reflexlib.study import replaced_chains
+    path = tmp_path / "normal" / "chains" / "replaced.json"
+    path.parent.mkdir(parents=True)
+    path.write_text(json.dumps({"replaced": [entry]}))
+    with pytest.raises(ValueError, match=names) as e:
+        replaced_chains(tmp_path, "normal", (1, 3))
+    assert str(path) in str(e.value)
+    assert replaced_chains(tmp_path, "other", (1, 3)) == ()      # no record: no replacement
+
+
+def test_a_chain_is_replaced_once_by_a_seed_of_its_own(tmp_path):
+    import json
+    from reflexlib.study import replaced_chains
+    path = tmp_path / "normal" / "chains" / "replaced.json"
+    path.parent.mkdir(parents=True)
+    two = [{"dataset": 1, "chain": "down", "seed": s, "why": "x"} for s in (4, 5)]
+    path.write_text(json.dumps({"replaced": two}))
+    with pytest.raises(ValueError, match="seed1_down is replaced twice"):
+        replaced_chains(tmp_path, "normal", (1, 2))
+    path.write_text(json.dumps({"replaced": [two[0], {**two[0], "chain": "up"}]}))
+    with pytest.raises(ValueError, match="seed 4 is already"):
+        replaced_chains(tmp_path, "normal", (1, 2))
+
+
 def _tracking_trace(lag=0.3, amp=0.2, period=1.0, dt=0.005, T=40.0):
     """A walker whose v_x trails a ramped target by ``lag`` s, with a within-stride oscillation of
     ``period`` s (strides: stance_r on for the first 60% of each period)."""

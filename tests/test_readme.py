@@ -1,5 +1,6 @@
 """The README's library example runs as written, from the repository root of a clone, and prints
 what its comments say (issue 14: examples that exist)."""
+import json
 import re
 import subprocess
 import sys
@@ -92,3 +93,27 @@ def test_normal_profile_plans_the_normal_condition_alone(tmp_path):
     assert (jobs["chain"], jobs["dataset"], jobs["modulator"]) == (6, 3, 15), plan
     assert jobs["report"] == 1 and "start" not in jobs, plan
     assert "profiles/normal.yaml" in (ROOT / "README.md").read_text()
+
+
+def test_a_replaced_chain_is_planned_in_its_dataset(tmp_path):
+    """README, "A chain can lose walking": with the record chains/replaced.json, dataset 1 merges
+    seed4_down, the lost seed1_down is still run (notebook 01 keeps its record), and a record
+    naming a dataset's own seed stops the plan before any job, naming the file."""
+    record = tmp_path / "r" / "normal" / "chains" / "replaced.json"
+    record.parent.mkdir(parents=True)
+    record.write_text(json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 4, "why": "lost"}]}))
+
+    def plan(*targets):
+        return subprocess.run([sys.executable, "-m", "snakemake", "-n", "--configfile", "profiles/normal.yaml",
+                               "--config", f"results={tmp_path / 'r'}", "--", *targets],
+                              cwd=ROOT, capture_output=True, text=True, timeout=600)
+    r = plan(str(tmp_path / "r" / "normal" / "datasets" / "seed1.parquet"))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "seed4_down/summary.json" in r.stdout and "seed1_down/summary.json" not in r.stdout
+    r = plan()
+    assert r.returncode == 0, r.stdout + r.stderr
+    jobs = {k: int(n) for k, n in re.findall(r"^(\w+)\s+(\d+)$", r.stdout, flags=re.M)}
+    assert (jobs["chain"], jobs["dataset"]) == (7, 3), r.stdout
+    record.write_text(json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 2, "why": "lost"}]}))
+    r = plan()
+    assert r.returncode != 0 and f"{record}: seed1_down -> seed 2" in r.stdout + r.stderr

@@ -207,3 +207,21 @@ def test_gait_job_eta_from_its_log(tmp_path):
     assert items_eta(dict(items=40, items_total=440, items_eta_s=math.nan)) == ""
     assert items_eta(dict(items=440, items_total=440, items_eta_s=0.0)) == ""
     assert _items_done(tmp_path / "absent.log") is None
+
+
+def test_status_names_the_replacement_of_a_replaced_chain(partly, tmp_path):
+    """A chain its condition's record chains/replaced.json replaces is shown with its
+    replacement (README, "A chain can lose walking"); the others are not."""
+    import json
+    import shutil
+    root = tmp_path / "results"
+    shutil.copytree(partly[0], root)
+    record = root / "normal" / "chains" / "replaced.json"
+    record.write_text(json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 4, "why": "x"}]}))
+    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(root)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    said = [i for i, l in enumerate(lines) if l.startswith("    replaced in its dataset by ")]
+    assert len(said) == 1 and lines[said[0]] == f"    replaced in its dataset by seed4_down ({record})"
+    owner = max(i for i, l in enumerate(lines[:said[0]]) if not l.startswith(" "))
+    assert lines[owner].startswith("normal/chains/seed1_down ")

@@ -40,6 +40,21 @@ def seeds(cond):
     return COND[cond].seeds
 
 
+def chain_summary(cond, dataset, direction):
+    """The summary.json of dataset ``dataset``'s ``direction`` chain (its replacement's where the
+    config replaces it: reflexlib.study.Condition.chain_folders)."""
+    return f"{R}/{cond}/chains/{COND[cond].chain_folders(dataset)[direction]}/summary.json"
+
+
+def chain_summaries(cond, lost=False):
+    """The summary.json of every chain the datasets of ``cond`` merge; with ``lost`` also of the
+    chains replaced (<condition>/chains/replaced.json), which stay as the record of the loss."""
+    out = [chain_summary(cond, s, d) for s in seeds(cond) for d in ("up", "down")]
+    if lost:
+        out += [f"{R}/{cond}/chains/{r.lost}/summary.json" for r in COND[cond].replaced]
+    return out
+
+
 def A_values(cond):
     return [format_A(a) for a in COND[cond].A]
 

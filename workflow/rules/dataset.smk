@@ -1,4 +1,6 @@
-# protocol.md §1: CMA-ES chains over target speed; a dataset is both chains of one seed merged.
+# protocol.md §1: CMA-ES chains over target speed; a dataset is both chains of one seed merged
+# (or, where the record <condition>/chains/replaced.json says so, one of them replaced by a chain of
+# another seed).
 
 
 rule chain:
@@ -36,8 +38,10 @@ rule chain:
 
 rule dataset:
     input:
-        up=f"{R}/{{cond}}/chains/seed{{seed}}_up/summary.json",
-        down=f"{R}/{{cond}}/chains/seed{{seed}}_down/summary.json",
+        # the dataset's own chains, or a replacement where the record
+        # <condition>/chains/replaced.json names one
+        up=lambda w: chain_summary(w.cond, w.seed, "up"),
+        down=lambda w: chain_summary(w.cond, w.seed, "down"),
     output:
         f"{R}/{{cond}}/datasets/seed{{seed}}.parquet",
     log:
@@ -48,3 +52,10 @@ rule dataset:
         ENV
     script:
         "../scripts/merge.py"
+
+
+rule chains:
+    """Every chain of the conditions run (the study's compute, resumable from git): the README's
+    study command; `snakemake --cores 2` reaches them through the datasets anyway."""
+    input:
+        [p for c in SEARCHED for p in chain_summaries(c)],

@@ -48,8 +48,8 @@ rule nb_dataset:
         cfg=f"{R}/config.json",
         data=lambda w: [f"{R}/{c}/datasets/seed{s}.parquet" for c in SEARCHED for s in seeds(c)],
         # each chain's summary.json: written after its convergence.csv, which the notebook reads
-        chains=lambda w: [f"{R}/{c}/chains/seed{s}_{d}/summary.json" for c in SEARCHED for s in seeds(c)
-                          for d in ("up", "down")],
+        # (the chains replaced too: their logs are the record of the loss, and their seconds the study's)
+        chains=lambda w: [p for c in SEARCHED for p in chain_summaries(c, lost=True)],
         # the committed step-cost measurements of the efficiency column (one per window measured,
         # named by date and CPU) and the record of the chains' early runs' CPUs, where there are
         efficiency=lambda w: sorted(glob.glob(f"{R}/benchmarks/study_efficiency*.json")),

@@ -151,6 +151,25 @@ def span_warnings(summary) -> list:
     return out
 
 
+def replaced_lines(rep) -> list:
+    """The chains that lost walking and what stands in for them (the record
+    chains/replaced.json), with the lost chain's walking fraction per target: a replacement is
+    chosen after seeing the loss."""
+    if rep is None or rep.empty:
+        return []
+    out = ["Chains replaced (their record `<condition>/chains/replaced.json`; "
+           "`tables/dataset_replaced_chains.csv`). Each "
+           "lost walking: a whole target passed without a walking trial, and nothing in the "
+           "protocol brings walking back. The replacement, a chain of the same settings and "
+           "another seed, was chosen after seeing the loss; the lost chain stays in git, in no "
+           "dataset, and its seconds count in the study's wall.\n"]
+    for (c, d, name, by), g in rep.groupby(["condition", "dataset", "lost_chain", "replaced_by"], sort=False):
+        frac = ", ".join(f"{t:g}: {f:.1%}" for t, f in zip(g["target"], g["walking_fraction"]))
+        out.append(f"- {c} dataset {d}: {name} replaced by {by} ({g['why'].iloc[0]}); the lost "
+                   f"chain's walking fraction per target {frac}")
+    return out + [""]
+
+
 warn = span_warnings(ds)
 if warn:
     s += ["## Warnings\n", *warn, ""]
@@ -171,6 +190,7 @@ if HAS_DATASETS:
           "Walking fraction per target, ours per dataset beside the published normal 1 "
           "(`tables/dataset_walking_by_target.csv`):\n", fig("fig06_walking_by_target", "per target"),
           md(per_target_table(table("dataset_walking_by_target.csv")))]
+    s += replaced_lines(table("dataset_replaced_chains.csv"))
 else:
     s += ["_Not applicable: this run analyses the paper's own modulators and has no dataset._\n"]
 
