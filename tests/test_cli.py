@@ -38,7 +38,8 @@ def test_library_error_is_one_line(tmp_path, capsys):
     assert run(["chain", "--targets", "1.3", *TINY, "--out", str(tmp_path)], capsys)[0] == 0
     rc, _, err = run(["chain", "--targets", "1.4", *TINY, "--out", str(tmp_path)], capsys)
     assert rc == 2
-    header, line = err.splitlines()                 # the chain's header, then the error alone
+    # the chain's header, then the error alone (between them the run's "run on" line, when it ran)
+    header, line = [x for x in err.splitlines() if not x.startswith("run on ")]
     assert header.startswith("chain custom seed 1")
     assert line.startswith("reflexlib chain: error: ") and "other settings (differing: targets)" in line
 
