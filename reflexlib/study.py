@@ -160,7 +160,7 @@ def _chains(name: str, ch: dict) -> dict:
 
 def replaced_chains(results, name: str, seeds: tuple) -> tuple:
     """The :class:`ReplacedChain` entries of condition ``name``: the record
-    ``<results>/<name>/chains/replaced.json`` (:data:`REPLACED_JSON`; README, "When a chain loses
+    ``<results>/<name>/chains/replaced.json`` (:data:`REPLACED_JSON`; README, "A chain can lose
     walking") where there is one, checked: each replaces a chain of one of ``seeds``' datasets,
     once, by a seed that is none of the datasets' and no other replacement's. The record is a fact
     of those results, not a setting: another results folder, or a new condition, has none."""

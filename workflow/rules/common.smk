@@ -42,7 +42,7 @@ def seeds(cond):
 
 def chain_summary(cond, dataset, direction):
     """The summary.json of dataset ``dataset``'s ``direction`` chain (its replacement's where the
-    config replaces it: reflexlib.study.Condition.chain_folders)."""
+    record <condition>/chains/replaced.json replaces it: reflexlib.study.Condition.chain_folders)."""
     return f"{R}/{cond}/chains/{COND[cond].chain_folders(dataset)[direction]}/summary.json"
 
 
