@@ -114,6 +114,12 @@ def test_a_replaced_chain_is_planned_in_its_dataset(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     jobs = {k: int(n) for k, n in re.findall(r"^(\w+)\s+(\d+)$", r.stdout, flags=re.M)}
     assert (jobs["chain"], jobs["dataset"]) == (7, 3), r.stdout
+    # the README's study command: rule chains is the datasets' chains alone (not the lost one)
+    r = plan("chains")
+    assert r.returncode == 0, r.stdout + r.stderr
+    jobs = {k: int(n) for k, n in re.findall(r"^(\w+)\s+(\d+)$", r.stdout, flags=re.M)}
+    assert jobs == {"chain": 6, "chains": 1, "total": 7}, r.stdout
+    assert "seed4_down/summary.json" in r.stdout and "seed1_down/summary.json" not in r.stdout
     record.write_text(json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 2, "why": "lost"}]}))
     r = plan()
     assert r.returncode != 0 and f"{record}: seed1_down -> seed 2" in r.stdout + r.stderr
