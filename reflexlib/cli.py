@@ -197,20 +197,6 @@ def _library_error(e: Exception) -> bool:
     return isinstance(e, (ValueError, OSError, KeyError) + chain_error)
 
 
-def _replacement(folder) -> str | None:
-    """The chain folder that stands in for chain ``folder`` in its dataset, from its condition's
-    record (reflexlib.study.replaced_chains), or None."""
-    import json
-    from .study import REPLACED_JSON
-    record = folder.parent / REPLACED_JSON
-    if not record.exists():
-        return None
-    for e in json.loads(record.read_text()).get("replaced", []):
-        if folder.name == f"seed{e['dataset']}_{e['chain']}":
-            return f"seed{e['seed']}_{e['chain']}"
-    return None
-
-
 def cmd_status(args) -> int:
     """Every chain of the study under RESULTS (the chains its last workflow run planned, else the
     chain folders found: ``<results>/<condition>/chains/*`` and one run level deeper) with its
@@ -222,7 +208,7 @@ def cmd_status(args) -> int:
     from pathlib import Path
     from .progress import PLAN, items_eta, progress_line, study_status
     from .search import LOST_WALKING
-    from .study import REPLACED_JSON
+    from .study import REPLACED_JSON, read_replaced
     root = Path(args.results)
     if not root.is_dir():
         raise ValueError(f"no results folder {root}")
@@ -249,9 +235,11 @@ def cmd_status(args) -> int:
         if c.get("without_walker", 0) >= LOST_WALKING:
             print(f"    lost walking: no trial walked in the last {c['without_walker']} generations; "
                   "the chain gains no sample again (README: \"A chain can lose walking\")")
-        by = _replacement(Path(c["folder"]))
-        if by:
-            print(f"    replaced in its dataset by {by} ({Path(c['folder']).parent / REPLACED_JSON})")
+        folder = Path(c["folder"])
+        record = folder.parent / REPLACED_JSON
+        for r in read_replaced(record):
+            if r.lost == folder.name:
+                print(f"    replaced in its dataset by {r.replacement} ({record})")
     for kind, p in st["products"].items():
         under_way = (f" (the missing ones' jobs: {p['items']}/{p['items_total']} gaits{items_eta(p)})"
                      if p["items_total"] else "")

@@ -31,9 +31,9 @@ Per chain target the walking fraction and speed median, beside the published one
 efficiency's terms (``by_machine``).
 
 A chain that lost walking and was replaced by a chain of another seed (its record
-``<condition>/chains/replaced.json``, :class:`reflexlib.study.ReplacedChain`) is in no dataset; its log is kept
-under the key ``(condition, dataset, lost(chain))``, so its seconds count in the study's wall, and
-:func:`replaced_table` lists it per target.
+``<condition>/chains/replaced.json``, :class:`reflexlib.study.ReplacedChain`) is in no dataset;
+its log is kept under the key ``(condition, dataset, replaced_key(chain))``, so its seconds count
+in the study's wall, and :func:`replaced_table` lists it per target.
 """
 from __future__ import annotations
 
@@ -50,7 +50,7 @@ from .search import read_part
 __all__ = ["EFFICIENCY_JSON", "MACHINES_JSON", "PUBLISHED_CONDITION", "physics_floor_efficiency",
            "read_measurements", "floors_by_cpu", "chain_runs", "load_dataset",
            "load_convergence", "study_wall", "dataset_tables", "SUMMARY_COLUMNS", "WALL_TIME_COLUMNS",
-           "BY_TARGET_COLUMNS", "BY_MACHINE_COLUMNS", "lost", "replaced_table", "REPLACED_COLUMNS"]
+           "BY_TARGET_COLUMNS", "BY_MACHINE_COLUMNS", "replaced_key", "replaced_table", "REPLACED_COLUMNS"]
 
 EFFICIENCY_JSON = Path("benchmarks") / "study_efficiency.json"
 """Where, under a results folder, ``study_efficiency.py --json`` writes by default; the dataset
@@ -199,26 +199,26 @@ def load_convergence(results, cond: str, seed: int, chain: str) -> pd.DataFrame 
     return conv
 
 
-def lost(chain: str) -> str:
+def replaced_key(chain: str) -> str:
     """The convergence key's chain name of a replaced (lost) chain: ``"down (lost)"``."""
     return f"{chain} (lost)"
 
 
 def replaced_table(conds, run, convergence) -> pd.DataFrame:
     """Per replaced chain (the record ``chains/replaced.json``) and target: its generations,
-    trials, walking fraction of the counted trials (from its log, key ``(cond, dataset, lost(chain))``), control
-    steps and seconds, the seed that replaced it and why."""
+    trials, walking fraction of the counted trials (from its log, key ``(cond, dataset,
+    replaced_key(chain))``), control steps and seconds, the chain that replaced it and why."""
     rows = []
     for c in run:
         cond = conds[c]
         for r in cond.replaced:
-            log = convergence.get((c, r.dataset, lost(r.chain)))
+            log = convergence.get((c, r.dataset, replaced_key(r.chain)))
             if log is None:
                 continue
             for t, g in log.groupby("target", sort=False):
                 n_c = _counted(g, cond.popsize)
                 rows.append(dict(condition=c, dataset=r.dataset, chain=r.chain, lost_chain=r.lost,
-                                 replaced_by=f"seed{r.seed}_{r.chain}", target=t, generations=len(g),
+                                 replaced_by=r.replacement, target=t, generations=len(g),
                                  n_trials=len(g) * cond.popsize,
                                  walking_fraction=float((g["walking"] * n_c).sum() / n_c.sum()),
                                  control_steps=_sum(g, "steps"), chain_seconds=_sum(g, "seconds"),
@@ -270,7 +270,7 @@ def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None
     ``conds`` maps a condition's name to its :class:`reflexlib.study.Condition`; ``datasets``
     maps ``(cond, seed)`` to :func:`load_dataset`'s ``(samples, known)``; ``convergence`` maps
     ``(cond, dataset, chain)`` to the log of the dataset's chain (:func:`load_convergence`; a
-    replaced chain's under :func:`lost`, in no dataset). The study is every chain in
+    replaced chain's under :func:`replaced_key`, in no dataset). The study is every chain in
     ``convergence``. A target's samples count only when ``known`` holds it (an unfinished
     target's samples are in its chain's checkpoint): its ``n_walking`` is NaN otherwise, and a
     dataset's walking fraction is over the trials of its finished targets. ``floors``: the bare

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from . import params as P
 from .controller import DELAYS
@@ -22,7 +23,7 @@ from .start import StartSettings
 from .trial import Setup
 
 __all__ = ["Condition", "ReplacedChain", "condition", "body_from_config", "families", "format_A",
-           "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "replaced_chains", "start_of"]
+           "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "read_replaced", "replaced_chains", "start_of"]
 
 #: Gait families of one dataset: the A series (Fig 10), the 56 single substitutions (Figs 11–12),
 #: the circuits (Fig 14).
@@ -66,6 +67,11 @@ class ReplacedChain:
     def lost(self) -> str:
         """The lost chain's folder name."""
         return f"seed{self.dataset}_{self.chain}"
+
+    @property
+    def replacement(self) -> str:
+        """The folder name of the chain that stands in for it."""
+        return f"seed{self.seed}_{self.chain}"
 
 
 @dataclass(frozen=True)
@@ -158,6 +164,21 @@ def _chains(name: str, ch: dict) -> dict:
     return out
 
 
+def read_replaced(path) -> tuple:
+    """The :class:`ReplacedChain` entries of the record ``path`` (:data:`REPLACED_JSON`) as
+    written, unchecked against a condition's seeds (``()`` when there is no record); a file that
+    is not such a record raises ValueError naming it."""
+    path = Path(path)
+    if not path.exists():
+        return ()
+    try:
+        return tuple(ReplacedChain(int(e["dataset"]), str(e["chain"]), int(e["seed"]), str(e["why"]))
+                     for e in json.loads(path.read_text())["replaced"])
+    except (ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"{path}: not a record of replaced chains ({type(e).__name__}: {e}); it "
+                         f"holds {{\"replaced\": [{{dataset, chain, seed, why}}, ...]}}") from None
+
+
 def replaced_chains(results, name: str, seeds: tuple) -> tuple:
     """The :class:`ReplacedChain` entries of condition ``name``: the record
     ``<results>/<name>/chains/replaced.json`` (:data:`REPLACED_JSON`; README, "A chain can lose
@@ -165,15 +186,7 @@ def replaced_chains(results, name: str, seeds: tuple) -> tuple:
     once, by a seed that is none of the datasets' and no other replacement's. The record is a fact
     of those results, not a setting: another results folder, or a new condition, has none."""
     path = resolve(results) / name / "chains" / REPLACED_JSON
-    if not path.exists():
-        return ()
-    try:
-        entries = json.loads(path.read_text())["replaced"]
-        out = [ReplacedChain(int(e["dataset"]), str(e["chain"]), int(e["seed"]), str(e["why"]))
-               for e in entries]
-    except (ValueError, KeyError, TypeError) as e:
-        raise ValueError(f"{path}: not a record of replaced chains ({type(e).__name__}: {e}); it "
-                         f"holds {{\"replaced\": [{{dataset, chain, seed, why}}, ...]}}") from None
+    out = read_replaced(path)
     used, seen = set(seeds), set()
     for r in out:
         where = f"{path}: {r.lost} -> seed {r.seed}"
@@ -188,7 +201,7 @@ def replaced_chains(results, name: str, seeds: tuple) -> tuple:
                              f"replacement's; a replacement needs a seed of its own")
         used.add(r.seed)
         seen.add((r.dataset, r.chain))
-    return tuple(out)
+    return out
 
 
 def condition(config: dict, name: str) -> Condition:

@@ -537,7 +537,7 @@ def test_a_replaced_chain_is_in_no_dataset_and_its_seconds_stay_in_the_study(tmp
     assert sorted(data["normal", 1][0]["speed"]) == [1.15, 1.18, 1.2, 1.3, 1.31]
     conv = {("normal", 1, "up"): dsm.load_convergence(tmp_path, "normal", 1, "up"),
             ("normal", 1, "down"): dsm.load_convergence(tmp_path, "normal", 4, "down"),
-            ("normal", 1, dsm.lost("down")): dsm.load_convergence(tmp_path, "normal", 1, "down")}
+            ("normal", 1, dsm.replaced_key("down")): dsm.load_convergence(tmp_path, "normal", 1, "down")}
     s, w, _ = dsm.dataset_tables({"normal": cond}, ["normal"], data, conv)
     assert s["n_trials"].tolist() == [8] and s["n_walking"].tolist() == [5]
     assert sorted(w["chain"]) == ["down", "up"]                    # the lost chain is in no dataset

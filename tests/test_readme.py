@@ -81,6 +81,11 @@ def test_new_condition_example_adds_to_the_papers(tmp_path):
     assert int(jobs["start"]) == 1, plan          # body90's start gait, found before its chains
 
 
+def job_counts(plan: str) -> dict:
+    """A dry run's job table: {rule: count} (and "total")."""
+    return {k: int(n) for k, n in re.findall(r"^(\w+)\s+(\d+)$", plan, flags=re.M)}
+
+
 def test_normal_profile_plans_the_normal_condition_alone(tmp_path):
     """profiles/normal.yaml (README, "The paper-scale study, across sessions") plans the normal
     condition's 6 chains, 3 datasets and 15 modulators to the report, and no robustness chain."""
@@ -89,7 +94,7 @@ def test_normal_profile_plans_the_normal_condition_alone(tmp_path):
                        cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     plan = r.stdout + r.stderr
-    jobs = {k: int(n) for k, n in re.findall(r"^(\w+)\s+(\d+)$", plan, flags=re.M)}
+    jobs = job_counts(plan)
     assert (jobs["chain"], jobs["dataset"], jobs["modulator"]) == (6, 3, 15), plan
     assert jobs["report"] == 1 and "start" not in jobs, plan
     assert "profiles/normal.yaml" in (ROOT / "README.md").read_text()
@@ -112,12 +117,12 @@ def test_a_replaced_chain_is_planned_in_its_dataset(tmp_path):
     assert "seed4_down/summary.json" in r.stdout and "seed1_down/summary.json" not in r.stdout
     r = plan()
     assert r.returncode == 0, r.stdout + r.stderr
-    jobs = {k: int(n) for k, n in re.findall(r"^(\w+)\s+(\d+)$", r.stdout, flags=re.M)}
+    jobs = job_counts(r.stdout)
     assert (jobs["chain"], jobs["dataset"]) == (7, 3), r.stdout
     # the README's study command: rule chains is the datasets' chains alone (not the lost one)
     r = plan("chains")
     assert r.returncode == 0, r.stdout + r.stderr
-    jobs = {k: int(n) for k, n in re.findall(r"^(\w+)\s+(\d+)$", r.stdout, flags=re.M)}
+    jobs = job_counts(r.stdout)
     assert jobs == {"chain": 6, "chains": 1, "total": 7}, r.stdout
     assert "seed4_down/summary.json" in r.stdout and "seed1_down/summary.json" not in r.stdout
     record.write_text(json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 2, "why": "lost"}]}))
