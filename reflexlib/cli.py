@@ -204,10 +204,11 @@ def cmd_status(args) -> int:
     product present of planned; then the study in the workflow's progress line
     (:mod:`reflexlib.progress`: the chains' ETA is all remaining trials, of started chains and
     not, over the running chains' measured rates) and where the logs are."""
+    import os
     import time as _time
     from pathlib import Path
     from .progress import PLAN, items_eta, progress_line, study_status
-    from .search import LOST_WALKING
+    from .search import LOST_WALKING, chain_status
     from .study import REPLACED_JSON, read_replaced
     root = Path(args.results)
     if not root.is_dir():
@@ -217,11 +218,12 @@ def cmd_status(args) -> int:
         print(f"no chains under {root}")
         return 0
     now = _time.time()
-    for name, c in st["chains"].items():
+
+    def show(name, c, note=""):
         if c["state"] == "not started":
             planned = f": {c['trials']} trials planned" if c["trials"] else ""
             print(f"{name:40s} not started{planned}")
-            continue
+            return
         conv = Path(c["folder"]) / "convergence.csv"
         age = (f", last generation {(now - conv.stat().st_mtime) / 60:.0f} min ago"
                if c["state"] != "complete" and conv.exists() else "")
@@ -239,7 +241,19 @@ def cmd_status(args) -> int:
         record = folder.parent / REPLACED_JSON
         for r in read_replaced(record):
             if r.lost == folder.name:
-                print(f"    replaced in its dataset by {r.replacement} ({record})")
+                print(f"    replaced in its dataset by {r.replacement} ({record}){note}")
+
+    for name, c in st["chains"].items():
+        show(name, c)
+    # a replaced chain the plan leaves out (rule chains runs only the datasets' chains) is still
+    # shown, after the planned ones, so its record stays in sight; it is not in the study's totals
+    shown = {Path(c["folder"]) for c in st["chains"].values()}
+    for chains in sorted({f.parent for f in shown}):
+        for r in read_replaced(chains / REPLACED_JSON):
+            lost = chains / r.lost
+            if lost not in shown and (lost / "settings.json").exists():
+                show(os.path.relpath(lost, root), chain_status(lost), "; not in this run's plan, "
+                     "nor in the study's totals")
     for kind, p in st["products"].items():
         under_way = (f" (the missing ones' jobs: {p['items']}/{p['items_total']} gaits{items_eta(p)})"
                      if p["items_total"] else "")

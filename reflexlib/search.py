@@ -368,7 +368,7 @@ def read_dataset(*chains) -> pd.DataFrame:
 class _Progress:
     """A line per generation: target, generation, best and mean f, walking fraction, trials/s, ETA."""
 
-    def __init__(self, total: int, done: int, stream=sys.stderr, every: int = 1):
+    def __init__(self, total: int, done: int, stream, every: int = 1):
         self.total, self.done0, self.t0 = total, done, time.time()
         self.stream, self.every = stream, every
 
@@ -382,8 +382,13 @@ class _Progress:
                   file=self.stream, flush=True)
 
 
+def _stream(stream):
+    """``stream``, or the current ``sys.stderr`` for ``None`` (read at the call, not at import)."""
+    return sys.stderr if stream is None else stream
+
+
 def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
-              progress_every: int = 1, stream=sys.stderr, wait: bool = False) -> pd.DataFrame:
+              progress_every: int = 1, stream=None, wait: bool = False) -> pd.DataFrame:
     """Run (or resume, or finish again) one chain into directory ``out``; returns its dataset.
 
     ``out`` receives ``checkpoint.pkl`` (every generation), ``parts/*.parquet`` (finished
@@ -395,9 +400,10 @@ def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
     time (:func:`chain_lock`; with ``wait`` a second one waits instead of being refused). Before
     any work an existing checkpoint is checked (:func:`load_checkpoint`, :func:`verify_parts`):
     other settings or other physics raise :class:`CheckpointMismatch`, a damaged checkpoint or
-    part :class:`ChainDamaged`.
+    part :class:`ChainDamaged`. Progress and notes go to ``stream`` (``None``: the
+    ``sys.stderr`` of the moment of the call, so a redirected one is honoured).
     """
-    out = Path(out)
+    out, stream = Path(out), _stream(stream)
     workers = (os.cpu_count() or 1) if workers is None else workers
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
@@ -416,10 +422,10 @@ def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
         return finish_chain(out, settings, state)
 
 
-def start_chain(out: Path, settings: ChainSettings, fingerprint: dict, *, stream=sys.stderr) -> dict:
+def start_chain(out: Path, settings: ChainSettings, fingerprint: dict, *, stream=None) -> dict:
     """The state a run of the chain starts from: its checked checkpoint (:func:`load_checkpoint`,
     :func:`verify_parts`) with a line saying where it resumes, or a new search."""
-    ck, ident = out / "checkpoint.pkl", settings.identity()
+    ck, ident, stream = out / "checkpoint.pkl", settings.identity(), _stream(stream)
     if not ck.exists():
         es = new_strategy(settings.setup.start_mean, settings, _es_seed(settings, 0))
         return dict(version=CHECKPOINT_VERSION, settings=ident, k=0, gen=0, es=es,
@@ -503,7 +509,7 @@ class ChainLocked(ChainError):
 _START_OVER = "delete the chain folder {out} to start the chain over"
 
 
-def load_checkpoint(ck: Path, ident: dict, fingerprint: dict, *, stream=sys.stderr) -> dict:
+def load_checkpoint(ck: Path, ident: dict, fingerprint: dict, *, stream=None) -> dict:
     """The state in checkpoint ``ck``, checked against this run's settings and physics.
 
     A file that does not unpickle into a checkpoint raises :class:`ChainDamaged`; another format
@@ -512,7 +518,7 @@ def load_checkpoint(ck: Path, ident: dict, fingerprint: dict, *, stream=sys.stde
     finished chain whose fingerprint differs is only noted on ``stream``: its dataset is complete
     and computed by one code, and finishing it computes nothing.
     """
-    start_over = _START_OVER.format(out=ck.parent)
+    start_over, stream = _START_OVER.format(out=ck.parent), _stream(stream)
     try:
         with open(ck, "rb") as fh:
             state = pickle.load(fh)
@@ -615,14 +621,14 @@ def finish_chain(out: Path, settings: ChainSettings, state: dict) -> pd.DataFram
 
 
 @contextmanager
-def chain_lock(out: Path, *, wait: bool = False, stream=sys.stderr):
+def chain_lock(out: Path, *, wait: bool = False, stream=None):
     """One writer per chain folder: an exclusive ``fcntl`` lock on ``out/lock``.
 
     The lock file names its holder (pid, host, start time). A second writer is refused with
     :class:`ChainLocked` naming the holder, or with ``wait`` waits for it. The lock goes with the
     process (a killed writer holds nothing), and POSIX locks also hold between hosts on NFS.
     """
-    path = Path(out) / "lock"
+    path, stream = Path(out) / "lock", _stream(stream)
     fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
     try:
         try:

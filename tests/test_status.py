@@ -225,3 +225,29 @@ def test_status_names_the_replacement_of_a_replaced_chain(partly, tmp_path):
     assert len(said) == 1 and lines[said[0]] == f"    replaced in its dataset by seed4_down ({record})"
     owner = max(i for i, l in enumerate(lines[:said[0]]) if not l.startswith(" "))
     assert lines[owner].startswith("normal/chains/seed1_down ")
+
+
+def test_status_shows_a_replaced_chain_the_plan_leaves_out(partly, tmp_path):
+    """Rule chains plans only the datasets' chains, so a replaced one is not in its plan: status
+    still lists it, after the planned chains, with its replacement, and leaves it out of the
+    study's totals."""
+    import shutil
+    root = tmp_path / "results"
+    shutil.copytree(partly[0], root)
+    (root / "normal" / "chains" / "replaced.json").write_text(
+        json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 4, "why": "x"}]}))
+    kept = {n: v for n, v in partly[1].items() if n != "normal/chains/seed1_down"}
+    write_plan(root, {n: (root / n, s.trials) for n, (f, s) in kept.items()}, {})
+    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(root)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    heads = [l.split()[0] for l in lines if l and not l.startswith(" ") and "/chains/" in l.split()[0]]
+    assert heads == list(kept) + ["normal/chains/seed1_down"], r.stdout
+    said = [l for l in lines if l.startswith("    replaced in its dataset by ")]
+    assert said == ["    replaced in its dataset by seed4_down "
+                    f"({root / 'normal' / 'chains' / 'replaced.json'}); not in this run's plan, "
+                    "nor in the study's totals"], r.stdout
+    e = _expected(kept)
+    total = sum(v["trials"] for v in e.values())
+    study = [l for l in lines if l.startswith("study: ")]
+    assert len(study) == 1 and f"/{total} trials" in study[0], r.stdout
