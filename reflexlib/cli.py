@@ -197,6 +197,12 @@ def _library_error(e: Exception) -> bool:
     return isinstance(e, (ValueError, OSError, KeyError) + chain_error)
 
 
+def _window(c) -> str:
+    """The span of a chain's rate when it is shorter than the chain's run (its latest hour)."""
+    w = c.get("rate_window_s", 0.0)
+    return f" (last {w / 60:.0f} min)" if 0 < w < c["seconds"] else ""
+
+
 def cmd_status(args) -> int:
     """Every chain of the study under RESULTS (the chains its last workflow run planned, else the
     chain folders found: ``<results>/<condition>/chains/*`` and one run level deeper) with its
@@ -229,7 +235,7 @@ def cmd_status(args) -> int:
                if c["state"] != "complete" and conv.exists() else "")
         print(f"{name:40s} {c['state']:18s} {c['trials_done']:6d}/{c['trials']} trials, "
               f"target {c['target']:.2f} gen {c['generation']}, {c['walking_samples']} walking, "
-              f"{c['trials_per_s']:.2f} trials/s, ETA {c['eta_s'] / 3600:.1f} h{age}")
+              f"{c['trials_per_s']:.2f} trials/s{_window(c)}, ETA {c['eta_s'] / 3600:.1f} h{age}")
         for t, d in c["per_target"].items():
             first = "-" if d["first_walker"] is None else d["first_walker"]
             print(f"    {t:.2f} m/s: {d['generations']:3d} generations, walking {d['walking_fraction']:6.1%}, "

@@ -88,7 +88,8 @@ def study_status(results, plan="read", *, now: float | None = None) -> dict:
     trials done of the planned total, walking samples over the counted trials done (the injected
     start mean is not counted, §1), and the chains' ETA: the remaining trials of every unfinished
     chain (started or not) over the sum of the running chains' measured rates (trials per second
-    of their own generations, measured while they ran together), or, when none runs, over the
+    of their own latest generations, :data:`reflexlib.search.RATE_WINDOW` s of them, measured
+    while they ran together), or, when none runs, over the
     unfinished started chains' rates (the time left if they run again as they did). Products:
     files present of planned, and for a missing gait table the items its job's log counts and
     the seconds its job needs for the rest at its rate so far (summed over the jobs under way).

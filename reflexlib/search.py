@@ -99,6 +99,10 @@ CHECKPOINT_VERSION = 4
 #: lost walking (seed 1 down of the normal study: none of 300 at 0.8 m/s; the slowest recovery
 #: seen, seed 2 down at 0.9 m/s, had walkers in 1.8% of its first 50 generations' trials).
 LOST_WALKING = 50
+#: Seconds of a chain's own latest generations its rate (and ETA) is measured over: a study carried
+#: across sessions runs on other machines and shares the cores with other work at times, so the
+#: rate that predicts the rest is the recent one, not the chain's mean since its start.
+RATE_WINDOW = 3600.0
 #: Draws per candidate before the bounds are enforced by clipping (protocol.md §1).
 MAX_REDRAWS = 100
 #: The smallest λ a chain or start search takes: pycma's update needs 3 told candidates once
@@ -284,7 +288,9 @@ def chain_status(out) -> dict:
     walking samples of the counted trials (the injected start mean is not counted), the walking
     fraction per target (counted trials, as the published logs),
     simulated control steps and chain wall seconds (sums of ``convergence.csv``), trials per
-    second of chain time, the chain's ETA at that rate, and ``without_walker``: how many of its
+    second of chain time over its latest generations (:data:`RATE_WINDOW` s of them, at least
+    one; ``rate_window_s`` the seconds they took), the chain's ETA at that rate, and
+    ``without_walker``: how many of its
     last generations had no walking trial (a chain that has lost walking, see
     :data:`LOST_WALKING`, gains no sample again: nothing in the protocol brings it back)."""
     out = Path(out)
@@ -303,7 +309,10 @@ def chain_status(out) -> dict:
                                     first_walker=(int(g.generation[g.w > 0].iloc[0]) + 1   # 1-based
                                                   if (g.w > 0).any() else None))
     seconds = float(conv["seconds"].sum()) if len(conv) else 0.0
-    rate = done / seconds if seconds > 0 else float("nan")
+    latest = np.cumsum(conv["seconds"].to_numpy()[::-1]) if len(conv) else np.zeros(0)
+    recent = max(1, int(np.searchsorted(latest, RATE_WINDOW, side="right"))) if len(conv) else 0
+    window = float(latest[recent - 1]) if recent else 0.0
+    rate = lam * recent / window if window > 0 else float("nan")
     walked = np.flatnonzero(walking.to_numpy() > 0) if len(conv) else np.zeros(0, int)
     without = len(conv) - 1 - int(walked[-1]) if len(walked) else len(conv)
     complete = (out / "summary.json").exists() and done == total
@@ -315,7 +324,7 @@ def chain_status(out) -> dict:
                 trials_counted=int(counted.sum()) if isinstance(counted, pd.Series) else done,
                 walking_samples=int(walking.sum()) if len(conv) else 0, per_target=per_target,
                 control_steps=int(conv["steps"].sum()) if "steps" in conv else None,
-                seconds=seconds, trials_per_s=rate, without_walker=without,
+                seconds=seconds, trials_per_s=rate, rate_window_s=window, without_walker=without,
                 eta_s=(total - done) / rate if rate == rate and rate > 0 else float("nan"))
 
 

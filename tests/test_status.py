@@ -251,3 +251,29 @@ def test_status_shows_a_replaced_chain_the_plan_leaves_out(partly, tmp_path):
     total = sum(v["trials"] for v in e.values())
     study = [l for l in lines if l.startswith("study: ")]
     assert len(study) == 1 and f"/{total} trials" in study[0], r.stdout
+
+
+def test_a_chains_rate_is_that_of_its_latest_hour(tmp_path):
+    """A chain carried across sessions ran slower at times (another machine, other work on the
+    cores): its rate and ETA are those of its latest RATE_WINDOW seconds of generations, not its
+    mean since the start, and status says so."""
+    from reflexlib.search import RATE_WINDOW, chain_status
+    out = tmp_path / "results" / "normal" / "chains" / "seed1_up"
+    out.mkdir(parents=True)
+    (out / "settings.json").write_text(json.dumps(dict(popsize=20, generations=300, targets=[1.3, 1.4],
+                                                       chain="up", seed=1)))
+    slow, fast = 100, int(RATE_WINDOW / 10) + 20          # 100 s generations, then 10 s ones
+    pd.DataFrame(dict(target=1.3, generation=range(slow + fast), walking=0.5, steps=1000, injected=0,
+                      seconds=[100.0] * slow + [10.0] * fast)).to_csv(out / "convergence.csv", index=False)
+    st = chain_status(out)
+    assert st["trials_per_s"] == pytest.approx(2.0) and st["rate_window_s"] == pytest.approx(RATE_WINDOW)
+    assert st["eta_s"] == pytest.approx((20 * 600 - 20 * (slow + fast)) / 2.0)
+    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(tmp_path / "results")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "2.00 trials/s (last 60 min), ETA " in r.stdout, r.stdout
+    # a single generation longer than the window still gives a rate: its own
+    pd.DataFrame(dict(target=1.3, generation=[0], walking=0.5, steps=1000, injected=0,
+                      seconds=[2 * RATE_WINDOW])).to_csv(out / "convergence.csv", index=False)
+    st = chain_status(out)
+    assert st["trials_per_s"] == pytest.approx(20 / (2 * RATE_WINDOW))
