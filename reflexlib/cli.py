@@ -224,6 +224,9 @@ def cmd_status(args) -> int:
         print(f"no chains under {root}")
         return 0
     now = _time.time()
+    folders = {Path(c["folder"]) for c in st["chains"].values()}
+    # each condition's record of replaced chains, read once for all its chains
+    records = {p: read_replaced(p / REPLACED_JSON) for p in sorted({f.parent for f in folders})}
 
     def show(name, c, note=""):
         if c["state"] == "not started":
@@ -244,20 +247,18 @@ def cmd_status(args) -> int:
             print(f"    lost walking: no trial walked in the last {c['without_walker']} generations; "
                   "the chain gains no sample again (README: \"A chain can lose walking\")")
         folder = Path(c["folder"])
-        record = folder.parent / REPLACED_JSON
-        for r in read_replaced(record):
+        for r in records.get(folder.parent, ()):
             if r.lost == folder.name:
-                print(f"    replaced in its dataset by {r.replacement} ({record}){note}")
+                print(f"    replaced in its dataset by {r.replacement} ({folder.parent / REPLACED_JSON}){note}")
 
     for name, c in st["chains"].items():
         show(name, c)
     # a replaced chain the plan leaves out (rule chains runs only the datasets' chains) is still
     # shown, after the planned ones, so its record stays in sight; it is not in the study's totals
-    shown = {Path(c["folder"]) for c in st["chains"].values()}
-    for chains in sorted({f.parent for f in shown}):
-        for r in read_replaced(chains / REPLACED_JSON):
+    for chains, replaced in records.items():
+        for r in replaced:
             lost = chains / r.lost
-            if lost not in shown and (lost / "settings.json").exists():
+            if lost not in folders and (lost / "settings.json").exists():
                 show(os.path.relpath(lost, root), chain_status(lost), "; not in this run's plan, "
                      "nor in the study's totals")
     for kind, p in st["products"].items():

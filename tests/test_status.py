@@ -237,7 +237,7 @@ def test_status_shows_a_replaced_chain_the_plan_leaves_out(partly, tmp_path):
     (root / "normal" / "chains" / "replaced.json").write_text(
         json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 4, "why": "x"}]}))
     kept = {n: v for n, v in partly[1].items() if n != "normal/chains/seed1_down"}
-    write_plan(root, {n: (root / n, s.trials) for n, (f, s) in kept.items()}, {})
+    write_plan(root, {n: (root / n, s.trials) for n, (_, s) in kept.items()}, {})
     r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(root)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
