@@ -310,6 +310,39 @@ def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     assert "transitions" not in counts and "gaits" not in counts, counts
 
 
+def test_a_fresh_clone_of_the_committed_study_plans_no_normal_chain(tmp_path):
+    """The default run in git holds the normal condition's chains and its analysis, made with
+    profiles/normal.yaml (issue 12). A fresh clone's dry run with that profile plans nothing; with
+    config.yaml (every condition) it plans the robustness conditions' chains and no normal chain:
+    the committed config snapshot differs from config.yaml's, so it is made again, and with it the
+    notebooks and the report that need the new conditions (reflexlib.checkout)."""
+    repo = git_clone(ROOT, tmp_path / "repo")
+    committed = repo / "results" / "config.json"
+    if not committed.exists() or json.loads(committed.read_text()).get("run") != ["normal"]:
+        pytest.skip("the default run in git is not the normal condition's alone (profiles/normal.yaml)")
+    if (ROOT.parent / "shared").exists():
+        (tmp_path / "shared").symlink_to(ROOT.parent / "shared")
+
+    def dry_run(*args):
+        r = subprocess.run(SNAKEMAKE + ["-n", "--cores", "2", *args], cwd=repo, capture_output=True,
+                           text=True, timeout=600)
+        assert r.returncode == 0, r.stderr[-3000:]
+        return job_counts(r.stdout), r.stdout
+
+    counts, out = dry_run("--configfile", "profiles/normal.yaml")
+    assert counts == {} and "Nothing to be done" in out, counts
+    counts, out = dry_run()
+    planned = [line.split("output: ")[1] for line in out.splitlines() if "output: " in line
+               and "/chains/" in line and line.strip().endswith("summary.json")]
+    robustness = [c for c in ("short_body", "double_delay", "other_cost")]
+    assert counts.get("chain") == 12 and counts.get("config_snapshot") == 1, counts
+    assert sorted({p.split("/")[1] for p in planned}) == sorted(robustness), planned
+    assert counts.get("report") == 1, counts
+    # and the normal profile again: the clone's dates are those of the committed run once more
+    counts, out = dry_run("--configfile", "profiles/normal.yaml")
+    assert counts == {} and "Nothing to be done" in out, counts
+
+
 #: a study as small as the chain rule allows: one dataset, one target per chain, 2 × 8 short trials
 TINY_STUDY = """\
 run: [normal]
@@ -335,8 +368,15 @@ def test_a_fresh_clone_of_a_committed_study_plans_no_chain_job(tmp_path):
     has no Snakemake records of params: the plan stops, naming it (the chain's settings.json)."""
     made = git_clone(ROOT, tmp_path / "made")
     git = ["git", "-c", "user.name=test", "-c", "user.email=test@example.org"]
-    # the paper-scale study's own chains are committed under results/normal: this study replaces them
-    subprocess.run(git + ["rm", "-r", "-q", "--ignore-unmatch", "results/normal"], cwd=made, check=True)
+    # the default run (the paper-scale study's chains and its normal analysis) is committed under
+    # results/: this study replaces it (the other runs beside it, results/published and
+    # results/quick, stay)
+    default_run = [f for f in subprocess.run(["git", "ls-files", "results"], cwd=made, check=True,
+                                             capture_output=True, text=True).stdout.splitlines()
+                   if not f.startswith(("results/published/", "results/quick/"))]
+    if default_run:
+        subprocess.run(git + ["rm", "-q", "--", *default_run], cwd=made, check=True,
+                       capture_output=True)
     (made / "tiny.yaml").write_text(TINY_STUDY)
     chains = [f"results/normal/chains/seed1_{d}/summary.json" for d in ("up", "down")]
     r = subprocess.run(SNAKEMAKE + ["--cores", "2", "--configfile", "tiny.yaml", "--config", "workers=1",
