@@ -334,9 +334,8 @@ def test_a_fresh_clone_of_the_committed_study_plans_no_normal_chain(tmp_path):
     counts, out = dry_run()
     planned = [line.split("output: ")[1] for line in out.splitlines() if "output: " in line
                and "/chains/" in line and line.strip().endswith("summary.json")]
-    robustness = [c for c in ("short_body", "double_delay", "other_cost")]
     assert counts.get("chain") == 12 and counts.get("config_snapshot") == 1, counts
-    assert sorted({p.split("/")[1] for p in planned}) == sorted(robustness), planned
+    assert {p.split("/")[1] for p in planned} == {"short_body", "double_delay", "other_cost"}, planned
     assert counts.get("report") == 1, counts
     # and the normal profile again: the clone's dates are those of the committed run once more
     counts, out = dry_run("--configfile", "profiles/normal.yaml")
