@@ -13,12 +13,13 @@ run, not by itself: a notebook rerun writes again tables with the same bytes, wh
 commit again.) A real change still reruns what it should: a file edited after the checkout keeps
 its new date, a script, notebook or config file committed after the run stays newer than it, and
 a config that differs from the run's ``config.json`` leaves every date as it is (Snakemake cannot
-compare params without its records) but that file's, which it dates to the epoch (plus one second): the config
-snapshot is then older than the config files it was made from, so it is made again, and with it
-every notebook and the report, which pull in what the new config adds (a fresh clone of a run
-made with ``profiles/normal.yaml``, planned with ``config.yaml``, goes on to the robustness
-conditions' chains; without this it would find the report up to date and plan nothing). The
-files of one run are taken as consistent with each other, as ``snakemake --touch`` would.
+compare params without its records) but that file's, which it dates to the epoch plus one
+second: the config snapshot is then older than the config files it was made from, so it is made
+again, and with it every notebook and the report, which pull in what the new config adds (a
+fresh clone of a run made with ``profiles/normal.yaml``, planned with ``config.yaml``, goes on to
+the robustness conditions' chains; without this it would find the report up to date and plan
+nothing). The files of one run are taken as consistent with each other, as ``snakemake --touch``
+would.
 """
 from __future__ import annotations
 
@@ -55,8 +56,8 @@ def settle_checkout(root, results, config: dict) -> int:
     ``results``) by the run's last commit plus one second, the others by their own last commit;
     only while Snakemake has no records in the checkout and only when ``config`` (the run's
     validated config) equals the run's committed ``results/config.json``; when it differs, only
-    that ``config.json``, to the epoch (+1 s), so that its snapshot is made again. Returns the number of
-    files dated (0: nothing to do, or not a checkout)."""
+    that ``config.json``, to the epoch plus one second, so that its snapshot is made again.
+    Returns the number of files dated (0: nothing to do, or not a checkout)."""
     root = Path(root).resolve()
     run = Path(os.path.relpath(Path(results).resolve(), root)).as_posix()
     cfg = root / run / "config.json"
@@ -66,7 +67,8 @@ def settle_checkout(root, results, config: dict) -> int:
     try:
         if json.loads(cfg.read_text()) != json.loads(json.dumps(config)):
             # another config: its snapshot (and so every notebook) reruns. One second after the
-            # epoch, not 0, which Snakemake's dates check reads as no date (dag.py: `if mintime`)
+            # epoch, not 0, which Snakemake's dates check reads as no date (snakemake/dag.py,
+            # `if output_mintime_`)
             os.utime(cfg, (1, 1))
             return 1
         tracked = set(_git(root, "ls-files", "-z").split("\0")) - {""}

@@ -283,29 +283,32 @@ def fresh_clone(tmp_path) -> Path:
     return repo
 
 
+def dry_run(repo: Path, *args) -> tuple[dict, str]:
+    """A dry run on 2 cores in ``repo`` that must succeed: ({rule: jobs}, its output)."""
+    r = subprocess.run(SNAKEMAKE + ["-n", "--cores", "2", *args], cwd=repo, capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return job_counts(r.stdout), r.stdout + r.stderr
+
+
 def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     """results/published is committed up to date: a fresh clone's dry run plans nothing
     (reflexlib.checkout), and a real change there (a script edited) still reruns its jobs."""
     repo = fresh_clone(tmp_path)
+    published = ("--configfile", "profiles/published.yaml")
 
-    def dry_run():
-        r = subprocess.run(SNAKEMAKE + ["-n", "--cores", "2", "--configfile", "profiles/published.yaml"],
-                           cwd=repo, capture_output=True, text=True, timeout=600)
-        assert r.returncode == 0, r.stderr[-3000:]
-        return job_counts(r.stdout), r.stdout + r.stderr
-
-    counts, out = dry_run()
+    counts, out = dry_run(repo, *published)
     assert counts == {} and "Nothing to be done" in out, counts
     script = repo / "workflow" / "scripts" / "transitions.py"
     script.write_text(script.read_text() + "\n")
-    counts, out = dry_run()
+    counts, out = dry_run(repo, *published)
     assert counts.get("transitions") == 1 and counts.get("nb_transitions") == 1, counts
     assert "gaits" not in counts and "figure_traces" not in counts, counts
     script.write_text(script.read_text()[:-1])
     os.utime(script, (0, 0))                                        # as it was: older than the run
     profile = repo / "profiles" / "published.yaml"                  # an edited config file
     profile.write_text(profile.read_text() + "# edited\n")
-    counts, out = dry_run()
+    counts, out = dry_run(repo, *published)
     assert counts.get("config_snapshot") == 1 and counts.get("nb_cot") == 1, counts
     assert "transitions" not in counts and "gaits" not in counts, counts
 
@@ -322,23 +325,18 @@ def test_a_fresh_clone_of_the_committed_study_plans_no_normal_chain(tmp_path):
         pytest.skip("the default run in git is not the normal condition's alone (profiles/normal.yaml)")
     if (ROOT.parent / "shared").exists():
         (tmp_path / "shared").symlink_to(ROOT.parent / "shared")
+    normal = ("--configfile", "profiles/normal.yaml")
 
-    def dry_run(*args):
-        r = subprocess.run(SNAKEMAKE + ["-n", "--cores", "2", *args], cwd=repo, capture_output=True,
-                           text=True, timeout=600)
-        assert r.returncode == 0, r.stderr[-3000:]
-        return job_counts(r.stdout), r.stdout
-
-    counts, out = dry_run("--configfile", "profiles/normal.yaml")
+    counts, out = dry_run(repo, *normal)
     assert counts == {} and "Nothing to be done" in out, counts
-    counts, out = dry_run()
+    counts, out = dry_run(repo)
     planned = [line.split("output: ")[1] for line in out.splitlines() if "output: " in line
                and "/chains/" in line and line.strip().endswith("summary.json")]
     assert counts.get("chain") == 12 and counts.get("config_snapshot") == 1, counts
     assert {p.split("/")[1] for p in planned} == {"short_body", "double_delay", "other_cost"}, planned
     assert counts.get("report") == 1, counts
     # and the normal profile again: the clone's dates are those of the committed run once more
-    counts, out = dry_run("--configfile", "profiles/normal.yaml")
+    counts, out = dry_run(repo, *normal)
     assert counts == {} and "Nothing to be done" in out, counts
 
 
