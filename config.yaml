@@ -35,8 +35,9 @@ conditions:
     substitution: true
 
   short_body:                  # Fig 18a: the 20%-shorter body; its datasets span ~0.3-1.16 m/s
-    setup: short_body          # body short, start short_body
+    setup: short_body          # body short (the published model's geometry), start short_body
     seeds: [1, 2]
+    chains: {up: [1.3, 1.6], down: [1.2, 0.4], step: 0.1}   # as the published run: 4 up targets
     gait_targets: [0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1]
     cot_range: [0.5, 1.1]
     substitution: false

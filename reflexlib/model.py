@@ -1,21 +1,20 @@
-"""The 2-D, 9-DOF, 16-muscle biped as an MJCF asset (spec: model.md).
+"""The 2-D, 9-DOF, 16-muscle biped as an MJCF asset (docs/model.md).
 
-One generator, :func:`mjcf`, writes the model from the facts of ``model.md`` for a body given by a
-:class:`Body` (a scale and the few values the published short body does not scale uniformly), so
-that ``build_model("normal")`` and ``build_model("short")`` come from the same source.
+One generator, :func:`mjcf`, writes the model from the facts of ``docs/model.md`` for a body given
+by a :class:`Body`: a uniform sagittal scale plus the elements the published short body places
+apart from that scale, so that ``build_model("normal")`` and ``build_model("short")`` come from
+the same source.
 
 Sagittal lengths (x and z) scale with the body; lateral offsets (y) do not; masses scale linearly
 (the published short body has 0.8x the masses, not 0.8^3). Muscle strengths and length ranges
-stay as in the normal model.
+stay as in the normal model, and so do the wrap side sites (the hip's, and the knee's x offset).
 
-Deliberate difference from model.md for the short body (measured, see the README): the foot sits
-0.32 m below the knee (0.4 x 0.8), not 0.36 m, and the hip-muscle sites on the torso keep their
-height above the hip (z = ±0.05; x scales). The evidence is model.md's own reference lengths l0,
-which are the muscle-tendon lengths at qpos = 0: for the normal body all eight agree to 1e-9 m;
-for the short body this geometry reproduces five of its l0 to 1e-6 m and the other three (SOL,
-GAS, TA) within 9 mm, where "0.36 m and every site scaled" misses by up to 5 cm, starts the feet
-4.3 cm inside the floor, and makes the published short-body gait fall within 1.3 s; with this
-geometry that gait walks the whole 25 s trial.
+The published short body (docs/model.md, "Variant: different body structure") is not the 0.8
+scaling everywhere: its torso box keeps its width, the hip-muscle sites keep their height above the
+hip, and the sole, heel cylinder, toe body and the SOL, GAS and TA sites on the foot and shank sit
+where its model file puts them (:data:`SHORT_BODY_PLACEMENT`). With them all eight reference lengths
+l0, the muscle-tendon lengths at qpos = 0, come out of the model to 5e-6 m, as the normal body's do
+to 1e-9 m. Its environment has no pelvis-height fall test (``Body.pelvis_fall``).
 """
 from __future__ import annotations
 
@@ -81,28 +80,68 @@ SIDES = {"r": -1.0, "l": 1.0}  # sign of the lateral (y) offset of each leg
 LEG_Y = 0.15
 
 
+#: The elements a :class:`Body` can place apart from its scale, with what their values are (m, in
+#: the parent body's frame; a site's or body's (x, z), the lateral y being the leg's).
+PLACEABLE = {
+    "torso_size": "half sizes (x, y, z) of the torso box",
+    "hip_front": "(x, z) of the HFL and RF origin on the torso",
+    "hip_back": "(x, z) of the GLU origin on the torso",
+    "hip_front2": "(x, z) of the torso's second front hip site",
+    "hip_back2": "(x, z) of the HAM origin on the torso",
+    "shank_back_bottom": "(x, z) of the SOL origin on the shank",
+    "sole": "(x, z) of the sole box's centre on the foot",
+    "heel_geom": "(x, z) of the heel cylinder's axis on the foot",
+    "heel": "(x, z) of the SOL and GAS insertion on the foot",
+    "mid": "(x, z) of the TA insertion on the foot",
+    "toe": "(x, z) of the toe body on the foot",
+}
+
+#: Where the published short body departs from the 0.8 scaling (docs/model.md, the short body's
+#: table; the left leg mirrors y).
+SHORT_BODY_PLACEMENT = (
+    ("torso_size", (0.05, 0.05, 0.32)),
+    ("hip_front", (0.08, 0.05)), ("hip_back", (-0.08, 0.05)),
+    ("hip_front2", (0.064, -0.05)), ("hip_back2", (-0.064, -0.05)),
+    ("shank_back_bottom", (-0.024, -0.144)),
+    ("sole", (0.008, -0.032)), ("heel_geom", (-0.04, -0.032)),
+    ("heel", (-0.056, -0.03)), ("mid", (0.04, -0.016)),
+    ("toe", (0.10, -0.04)),
+)
+
+
 @dataclass(frozen=True)
 class Body:
-    """Body dimensions: a uniform sagittal scale plus the published exceptions (model.md).
+    """Body dimensions: a uniform sagittal scale plus the elements placed apart from it
+    (docs/model.md).
 
-    ``shank_length`` is the knee-to-ankle distance: 0.4 m x scale (model.md says 0.36 m for the
-    short body; the module docstring says why this project uses 0.32 m).
-    ``l0`` are the muscles' fixed reference lengths for the energy model (objective.md), in
-    actuator order; ``mass`` is M_body used for energy and CoT.
+    ``l0`` are the muscles' fixed reference lengths for the energy model (docs/objective.md), in
+    actuator order; ``mass`` is M_body used for energy and CoT. ``placement`` holds
+    ``(element, values)`` pairs of :data:`PLACEABLE` used as given instead of the scaled normal
+    value; ``pelvis_fall`` says whether the pelvis height test of a trial applies
+    (docs/objective.md: the normal model's, scaled with the body; the published short body has
+    none).
     """
 
     name: str = "normal"
     scale: float = 1.0
-    shank_length: float = 0.4
     mass: float = 80.0
     l0: tuple = (0.207927404, 0.236679293, 0.303478087, 0.271661554,
                  0.481103979, 0.172626765, 0.522398315, 0.655059972)
+    placement: tuple = ()
+    pelvis_fall: bool = True
 
     def __post_init__(self):
         if not (0.3 <= self.scale <= 2.0):
             raise ValueError(f"Body.scale must be in [0.3, 2.0], got {self.scale}")
         if len(self.l0) != len(MUSCLES):
             raise ValueError(f"Body.l0 needs {len(MUSCLES)} values, got {len(self.l0)}")
+        placement = tuple((str(k), tuple(float(x) for x in v)) for k, v in dict(self.placement).items())
+        for k, v in placement:
+            if k not in PLACEABLE:
+                raise ValueError(f"Body.placement: unknown element {k!r}; known: {sorted(PLACEABLE)}")
+            if len(v) != (3 if k == "torso_size" else 2):
+                raise ValueError(f"Body.placement[{k!r}] needs {PLACEABLE[k]}, got {v}")
+        object.__setattr__(self, "placement", placement)
 
     @classmethod
     def scaled(cls, scale: float, name: str | None = None, **overrides) -> "Body":
@@ -112,15 +151,14 @@ class Body:
         gives its own (see :data:`BODIES`).
         """
         base = cls()
-        kw = dict(name=name or f"scaled{scale:g}", scale=scale,
-                  shank_length=base.shank_length * scale, mass=base.mass * scale,
+        kw = dict(name=name or f"scaled{scale:g}", scale=scale, mass=base.mass * scale,
                   l0=tuple(x * scale for x in base.l0))
         kw.update(overrides)
         return cls(**kw)
 
-    @property
-    def pelvis_height(self) -> float:
-        return 0.965 * self.scale
+    def placed(self, element: str):
+        """The values ``placement`` gives ``element``, or None where it follows the scale."""
+        return dict(self.placement).get(element)
 
 
 #: The published bodies: the normal model and the 20%-shorter one of the robustness analysis.
@@ -128,7 +166,8 @@ BODIES = {
     "normal": Body(),
     "short": Body.scaled(
         0.8, name="short", mass=64.0,
-        l0=(0.17622, 0.19922, 0.24278, 0.20847, 0.39107, 0.13694, 0.40797, 0.53402)),
+        l0=(0.17622, 0.19922, 0.24278, 0.20847, 0.39107, 0.13694, 0.40797, 0.53402),
+        placement=SHORT_BODY_PLACEMENT, pelvis_fall=False),
 }
 
 
@@ -144,9 +183,16 @@ def mjcf(body: Body | str = "normal") -> str:
     def p(x, y, z):  # a position: sagittal coordinates scale, lateral do not
         return _v(x * s, y, z * s)
 
+    def at(element, x, y, z):  # a position the body may place apart from its scale
+        xz = b.placed(element)
+        return p(x, y, z) if xz is None else _v(xz[0], y, xz[1])
+
     def site(name, x, y, z, *, raw=False):
         pos = _v(x, y, z) if raw else p(x, y, z)
         return f'<site name="{name}" pos="{pos}" size="0.01"/>'
+
+    def placed_site(element, side, x, y, z):
+        return f'<site name="{element}_{side}" pos="{at(element, x, y, z)}" size="0.01"/>'
 
     foot_f = 'friction="2.5 0.005 0.0001"'
     seg_f = 'friction="1 0.005 0.0001"'
@@ -171,16 +217,16 @@ def mjcf(body: Body | str = "normal") -> str:
           {site(f"shank_front_upper_{side}", 0.03, 0, -0.10)}
           {site(f"shank_back_upper_{side}", -0.03, 0, -0.07)}
           {site(f"shank_front_bottom_{side}", 0.03, 0, -0.25)}
-          {site(f"shank_back_bottom_{side}", -0.03, 0, -0.16)}
-          <body name="foot_{side}" pos="{_v(0, 0, -b.shank_length)}">
+          {placed_site("shank_back_bottom", side, -0.03, 0, -0.16)}
+          <body name="foot_{side}" pos="{p(0, 0, -0.4)}">
             <joint name="ankle_joint_{side}" type="hinge" axis="0 -1 0" range="-40 20" damping="1" armature="0.2"/>
-            <geom name="heel_{side}" type="cylinder" size="{0.02 * s:.10g}" fromto="{p(-0.04, -0.05, -0.04)} {p(-0.04, 0.05, -0.04)}" mass="{0.2 * s:.10g}" {foot_f} rgba="0.3 0.3 0.3 1"/>
-            <geom name="sole_{side}" type="box" size="{p(0.06, 0.05, 0.02)}" pos="{p(0.02, 0, -0.04)}" mass="{0.8 * s:.10g}" {foot_f} rgba="0.3 0.3 0.3 1"/>
+            <geom name="heel_{side}" type="cylinder" size="{0.02 * s:.10g}" fromto="{at("heel_geom", -0.04, -0.05, -0.04)} {at("heel_geom", -0.04, 0.05, -0.04)}" mass="{0.2 * s:.10g}" {foot_f} rgba="0.3 0.3 0.3 1"/>
+            <geom name="sole_{side}" type="box" size="{p(0.06, 0.05, 0.02)}" pos="{at("sole", 0.02, 0, -0.04)}" mass="{0.8 * s:.10g}" {foot_f} rgba="0.3 0.3 0.3 1"/>
             {site(f"ankle_{side}", 0, 0, 0)}
             {site(f"ankle2_{side}", 0, 0, -0.06)}
-            {site(f"heel_{side}", -0.06, 0, -0.03)}
-            {site(f"mid_{side}", 0.06, 0, -0.02)}
-            <body name="toe_{side}" pos="{p(0.135, 0, -0.05)}">
+            {placed_site("heel", side, -0.06, 0, -0.03)}
+            {placed_site("mid", side, 0.06, 0, -0.02)}
+            <body name="toe_{side}" pos="{at("toe", 0.135, 0, -0.05)}">
               <joint name="toe_joint_{side}" type="hinge" pos="{p(-0.0525, 0, 0)}" axis="0 -1 0" range="0 20" stiffness="30" damping="0" armature="0.2"/>
               <geom name="toe_{side}" type="box" size="{p(0.02625, 0.05, 0.01)}" pos="{p(-0.02625, 0, 0)}" mass="{0.25 * s:.10g}" {foot_f} rgba="0.3 0.3 0.3 1"/>
               {site(f"s_toe_{side}", 0, 0, 0)}
@@ -194,14 +240,11 @@ def mjcf(body: Body | str = "normal") -> str:
     def torso_sites(side: str) -> str:
         y = SIDES[side] * LEG_Y
 
-        def hip_site(name, x, z):   # x scales, the height above the hip does not (see above)
-            return f'<site name="{name}_{side}" pos="{_v(x * s, y, z)}" size="0.01"/>'
-
         return "\n".join([
-            hip_site("hip_front", 0.1, 0.05),
-            hip_site("hip_back", -0.1, 0.05),
-            hip_site("hip_front2", 0.08, -0.05),
-            hip_site("hip_back2", -0.08, -0.05),
+            placed_site("hip_front", side, 0.1, y, 0.05),
+            placed_site("hip_back", side, -0.1, y, 0.05),
+            placed_site("hip_front2", side, 0.08, y, -0.05),
+            placed_site("hip_back2", side, -0.08, y, -0.05),
             site(f"hip_front3_{side}", 0.3, y, -0.3, raw=True),  # wrap side sites are not scaled
             site(f"hip_back3_{side}", -0.3, y, -0.3, raw=True),
         ])
@@ -221,6 +264,7 @@ def mjcf(body: Body | str = "normal") -> str:
         return (f'<muscle name="{m}_{side}" tendon="{m}_{side}" force="{fmax:g}" '
                 f'lengthrange="{_v(lo, hi)}" ctrllimited="true" ctrlrange="0 1"/>')
 
+    torso_size = _v(*b.placed("torso_size")) if b.placed("torso_size") else p(0.05, 0.05, 0.40)
     tendons = "\n    ".join(tendon(m, sd) for sd in LEGS for m in MUSCLES)
     actuators = "\n    ".join(actuator(m, sd, f) for sd in LEGS for m, f in zip(MUSCLES, F_MAX))
     sensors = "\n    ".join(e for _, _, elements in _sensor_elements() for e in elements)
@@ -252,7 +296,7 @@ def mjcf(body: Body | str = "normal") -> str:
       <camera name="side" mode="trackcom" pos="0 -3.2 0.0" xyaxes="1 0 0 0 0 1"/>
       <body name="torso" pos="0 0 0">
         <joint name="torso_joint" type="hinge" axis="0 1 0" range="-10 30" armature="0.1" damping="0"/>
-        <geom name="torso" type="box" size="{p(0.05, 0.05, 0.40)}" pos="{p(0, 0, 0.40)}" mass="{53.5 * s:.10g}" {seg_f} rgba="0.6 0.65 0.75 1"/>
+        <geom name="torso" type="box" size="{torso_size}" pos="{p(0, 0, 0.40)}" mass="{53.5 * s:.10g}" {seg_f} rgba="0.6 0.65 0.75 1"/>
         <geom name="hip_geom" type="cylinder" size="{0.09 * s:.10g}" fromto="0 -0.2 0 0 0.2 0" mass="0" {seg_f} rgba="0.5 0.5 0.8 0.3"/>
         {torso_sites("r")}
         {torso_sites("l")}

@@ -19,6 +19,7 @@ muscles' constants, the observation history and the controller's state, each a n
 from __future__ import annotations
 
 import glob
+import math
 import os
 
 import mujoco
@@ -51,6 +52,13 @@ FALL_NONE, FALL_CONTACT, FALL_PELVIS_LOW, FALL_UNSTABLE, FALL_STOPPED = range(5)
 FALL_REASONS = {FALL_NONE: None, FALL_CONTACT: "contact", FALL_PELVIS_LOW: "pelvis_low",
                 FALL_UNSTABLE: "unstable", FALL_STOPPED: "stopped"}
 PELVIS_LOW = -0.9           # rootz threshold of the normal body (objective.md), scaled with the body
+
+
+def pelvis_low(body: Body) -> float:
+    """The ``rootz`` at or below which ``body`` has fallen (docs/objective.md, "One evaluation
+    trial"): the normal threshold times the body's scale, or -inf for a body without the test
+    (the published short body falls by contact only)."""
+    return PELVIS_LOW * body.scale if body.pelvis_fall else -math.inf
 #: The stop rule of objective.md: from control step STOP_WINDOW + 1 on, |mean of the previous
 #: STOP_WINDOW v_x| below STOP_SPEED (m/s) ends a trial (:func:`stopped`).
 STOP_WINDOW, STOP_SPEED = 700, 0.05
@@ -300,7 +308,7 @@ class Walker:
             touch=ints(N_LEGS), si=ints(N_LEGS), sp=ints(N_LEGS), sp_prev=ints(N_LEGS),
             theta_tar=np.zeros(1), d_last=np.zeros(1), warnings=ints(1), u=np.zeros(N_MUSCLES),
             rates=np.zeros(N_MUSCLES), delay_long=delays[0], delay_medium=delays[1],
-            delay_short=delays[2], pelvis_low=PELVIS_LOW * self.body.scale,
+            delay_short=delays[2], pelvis_low=pelvis_low(self.body),
             body_mass=float(self.body.mass),
             weight=float(m.body_mass.sum()) * float(-m.opt.gravity[2]))
         self._no_eps = np.zeros(N_MUSCLES)

@@ -33,7 +33,7 @@ REPLACED_JSON = "replaced.json"
 
 
 def body_from_config(spec) -> Body:
-    """"normal", "short", or a mapping {scale, [shank_length, mass, l0, name]}."""
+    """"normal", "short", or a mapping {scale, [mass, l0, name]} (a body scaled uniformly)."""
     if isinstance(spec, str):
         if spec not in BODIES:
             raise ValueError(f"unknown body {spec!r}; known: {sorted(BODIES)} or {{scale: ...}}")

@@ -8,8 +8,8 @@ import pytest
 from reflexlib import controller as C
 from reflexlib import params as P
 from reflexlib.energy import f_a, f_m, g_length, metabolic_rate, muscle_masses
-from reflexlib.model import BODIES, build_model, initial_state, mjcf
-from reflexlib.sim import Walker, stopped
+from reflexlib.model import BODIES, Body, build_model, initial_state, mjcf
+from reflexlib.sim import Walker, pelvis_low, stopped
 from reflexlib.trial import Setup, evaluate, run_trial, walker_for
 
 # ---- model ---------------------------------------------------------------------------------------
@@ -39,7 +39,7 @@ def test_short_body_comes_from_the_same_generator():
     # the published masses scale by 0.8 (torso 42.8, thigh 6.8, ...); the 0.1 kg pelvis point does not
     assert math.isclose(s.body_mass.sum(), 64.0 + 0.1, rel_tol=1e-12)
     foot = mujoco.mj_name2id(s, mujoco.mjtObj.mjOBJ_BODY, "foot_r")
-    assert math.isclose(s.body_pos[foot][2], -0.32)     # not model.md's 0.36: see model.py
+    assert math.isclose(s.body_pos[foot][2], -0.32)     # 0.4 x 0.8, the shank box ends at -0.36
     pelvis = mujoco.mj_name2id(s, mujoco.mjtObj.mjOBJ_BODY, "pelvis")
     assert math.isclose(s.body_pos[pelvis][2], 0.772)
     assert np.array_equal(n.actuator_gainprm[:, 2], s.actuator_gainprm[:, 2])   # strengths stay
@@ -47,17 +47,48 @@ def test_short_body_comes_from_the_same_generator():
     assert BODIES["short"].mass == 64 and mjcf("short") != mjcf("normal")
 
 
-@pytest.mark.parametrize("body, exact", [("normal", range(8)), ("short", (0, 1, 2, 6, 7))])
-def test_reference_lengths_are_the_tendon_lengths_at_qpos_zero(body, exact):
-    """model.md's l0 are the published models' muscle-tendon lengths at qpos = 0: a check of the
-    whole muscle geometry (sites, wraps, segment lengths) of both bodies."""
+@pytest.mark.parametrize("body, tol", [("normal", 1e-9), ("short", 5e-6)])
+def test_reference_lengths_are_the_tendon_lengths_at_qpos_zero(body, tol):
+    """docs/model.md's l0 are the published models' muscle-tendon lengths at qpos = 0: a check of
+    the whole muscle geometry (sites, wraps, segment lengths, the short body's own placements)."""
     m = build_model(body)
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
-    l0 = np.tile(BODIES[body].l0, 2)
-    err = np.abs(d.ten_length - l0)
-    assert err[list(exact)].max() < 1e-5 and err[[8 + i for i in exact]].max() < 1e-5
-    assert err.max() < 0.009          # short body: SOL, GAS, TA within 9 mm (see model.py)
+    err = np.abs(d.ten_length - np.tile(BODIES[body].l0, 2))
+    assert err.max() < tol, dict(zip(range(16), err.round(7)))
+
+
+def test_the_short_body_places_what_the_published_model_places():
+    """The published short body's departures from the 0.8 scaling (docs/model.md): the torso
+    keeps its width, the sole, heel, toe and SOL/TA sites sit where its file puts them, and the
+    plain 0.8 scaling of the same body differs exactly there."""
+    s, plain = build_model("short"), build_model(Body.scaled(0.8, mass=64.0))
+
+    def geom(m, name, field):
+        return getattr(m, field)[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)]
+
+    def site(m, name):
+        return m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name)]
+
+    assert np.allclose(geom(s, "torso", "geom_size"), [0.05, 0.05, 0.32])
+    assert np.allclose(geom(plain, "torso", "geom_size"), [0.04, 0.05, 0.32])
+    assert np.allclose(site(s, "heel_r"), [-0.056, 0, -0.03])
+    assert np.allclose(site(s, "mid_l"), [0.04, 0, -0.016])
+    assert np.allclose(site(s, "shank_back_bottom_r"), [-0.024, 0, -0.144])
+    assert np.allclose(site(plain, "heel_r"), [-0.048, 0, -0.024])
+    toe = mujoco.mj_name2id(s, mujoco.mjtObj.mjOBJ_BODY, "toe_r")
+    assert np.allclose(s.body_pos[toe], [0.10, 0, -0.04])
+    assert np.allclose(plain.body_pos[toe], [0.108, 0, -0.04])
+
+
+def test_the_short_body_has_no_pelvis_height_fall():
+    """The published short-body environment falls by contact only (docs/objective.md); the normal
+    body and a plainly scaled one keep the pelvis test, scaled."""
+    assert pelvis_low(BODIES["short"]) == -math.inf
+    assert pelvis_low(BODIES["normal"]) == -0.9
+    assert math.isclose(pelvis_low(Body.scaled(0.9)), -0.81)
+    with pytest.raises(ValueError, match="unknown element"):
+        Body.scaled(0.9, placement=(("knee", (0, 0)),))
 
 
 def test_short_body_and_double_delay_gaits_walk():

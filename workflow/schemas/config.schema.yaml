@@ -166,7 +166,6 @@ $defs:
             properties:
               scale: {type: number, minimum: 0.3, maximum: 2.0}
               name: {type: string}
-              shank_length: {type: number, exclusiveMinimum: 0}
               mass: {type: number, exclusiveMinimum: 0}
               l0: {type: array, items: {type: number, exclusiveMinimum: 0}, description: "one per muscle of reflexlib.muscles (Body checks the count)"}
       start:
