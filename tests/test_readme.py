@@ -87,8 +87,9 @@ def job_counts(plan: str) -> dict:
 
 
 def test_normal_profile_plans_the_normal_condition_alone(tmp_path):
-    """profiles/normal.yaml (README, "The paper-scale study, across sessions") plans the normal
-    condition's 6 chains, 3 datasets and 15 modulators to the report, and no robustness chain."""
+    """profiles/normal.yaml (docs/study.md, "The paper-scale study, across sessions") plans the
+    normal condition's 6 chains, 3 datasets and 15 modulators to the report, and no robustness
+    chain."""
     r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--quiet", "rules",
                         "--configfile", "profiles/normal.yaml", "--config", f"results={tmp_path / 'r'}"],
                        cwd=ROOT, capture_output=True, text=True, timeout=600)
@@ -101,8 +102,8 @@ def test_normal_profile_plans_the_normal_condition_alone(tmp_path):
 
 
 def test_a_replaced_chain_is_planned_in_its_dataset(tmp_path):
-    """README, "A chain can lose walking": with the record chains/replaced.json, dataset 1 merges
-    seed4_down, the lost seed1_down is still run (notebook 01 keeps its record), and a record
+    """docs/study.md, "A chain can lose walking": with the record chains/replaced.json, dataset 1
+    merges seed4_down, the lost seed1_down is still run (notebook 01 keeps its record), and a record
     naming a dataset's own seed stops the plan before any job, naming the file."""
     record = tmp_path / "r" / "normal" / "chains" / "replaced.json"
     record.parent.mkdir(parents=True)
@@ -119,7 +120,7 @@ def test_a_replaced_chain_is_planned_in_its_dataset(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     jobs = job_counts(r.stdout)
     assert (jobs["chain"], jobs["dataset"]) == (7, 3), r.stdout
-    # the README's study command: rule chains is the datasets' chains alone (not the lost one)
+    # docs/study.md's study command: rule chains is the datasets' chains alone (not the lost one)
     r = plan("chains")
     assert r.returncode == 0, r.stdout + r.stderr
     jobs = job_counts(r.stdout)
