@@ -313,30 +313,78 @@ def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     assert "transitions" not in counts and "gaits" not in counts, counts
 
 
-def test_a_fresh_clone_of_the_committed_study_plans_no_normal_chain(tmp_path):
-    """The default run in git holds the normal condition's chains and its analysis, made with
-    profiles/normal.yaml (issue 12). A fresh clone's dry run with that profile plans nothing; with
-    config.yaml (every condition) it plans the robustness conditions' chains and no normal chain:
-    the committed config snapshot differs from config.yaml's, so it is made again, and with it the
-    notebooks and the report that need the new conditions (reflexlib.checkout)."""
-    repo = git_clone(ROOT, tmp_path / "repo")
-    committed = repo / "results" / "config.json"
+def planned_jobs(out: str) -> set:
+    """A dry run's jobs as {(rule, first output)}: the plan, whatever order it is printed in."""
+    jobs, rule = set(), None
+    for line in out.splitlines():
+        if line.startswith(("rule ", "localrule ")) and line.rstrip().endswith(":"):
+            rule = line.split()[1].rstrip(":")
+        elif rule and line.strip().startswith("output: "):
+            jobs.add((rule, line.split("output: ", 1)[1].split(", ")[0]))
+            rule = None
+        elif rule and line.strip().startswith("jobid: "):
+            jobs.add((rule, None))                           # a job without outputs (rule all)
+            rule = None
+    return jobs
+
+
+def clone_of_the_study(tmp_path, name: str) -> Path:
+    """A fresh clone of the committed study (../shared beside it as the config expects). Code
+    committed after the run makes the jobs it runs again, by design (reflexlib.checkout); this
+    clone is about the dating, so where the repository's last commit under results/ is older
+    than its code's, a commit of an empty file under results/ makes the run the newest again."""
+    repo = git_clone(ROOT, tmp_path / name / "repo")
+    if (ROOT.parent / "shared").exists() and not (tmp_path / name / "shared").exists():
+        (tmp_path / name / "shared").symlink_to(ROOT.parent / "shared")
+    last = subprocess.run(["git", "log", "-1", "--format=%H"], cwd=repo, check=True,
+                          capture_output=True, text=True).stdout.strip()
+    run = subprocess.run(["git", "log", "-1", "--format=%H", "--", "results"], cwd=repo, check=True,
+                         capture_output=True, text=True).stdout.strip()
+    if run != last:
+        git = ["git", "-c", "user.name=test", "-c", "user.email=test@example.org"]
+        (repo / "results" / ".the_run_last").write_text("")
+        subprocess.run(git + ["add", "-f", "results/.the_run_last"], cwd=repo, check=True)
+        subprocess.run(git + ["commit", "-q", "-m", "the run after its code"], cwd=repo, check=True)
+    return repo
+
+
+def test_a_fresh_clone_plans_the_work_not_done_whatever_ran_first(tmp_path):
+    """The default run in git holds the normal condition's chains and its analysis (made with
+    profiles/normal.yaml) and the robustness chains as far as they ran. A fresh clone's dry run
+    of the README's main command (config.yaml), run first, plans the unfinished chains and what
+    follows from them, and nothing the normal condition has done: no normal chain, modulator,
+    gait table, figure trace or transition table (Snakemake has no records in a clone: the
+    dates of reflexlib.checkout decide, and the modulators fit the chains' parts, not the
+    merged working copy, which a clone makes again only for the notebooks that read it). The
+    same command after the normal and the published profiles ran first plans the same jobs, and
+    those profiles plan nothing."""
+    first = clone_of_the_study(tmp_path, "first")
+    committed = first / "results" / "config.json"
     if not committed.exists() or json.loads(committed.read_text()).get("run") != ["normal"]:
         pytest.skip("the default run in git is not the normal condition's alone (profiles/normal.yaml)")
-    if (ROOT.parent / "shared").exists():
-        (tmp_path / "shared").symlink_to(ROOT.parent / "shared")
-    normal = ("--configfile", "profiles/normal.yaml")
+    counts, out = dry_run(first)
+    plan = planned_jobs(out)
+    unfinished = sorted(f"{p.parent}/summary.json" for p in
+                        (first / "results").glob("*/chains/*/settings.json")
+                        if not (p.parent / "summary.json").exists())
+    unfinished = [os.path.relpath(p, first) for p in unfinished]
+    chains = sorted(o for r, o in plan if r == "chain")
+    assert chains == unfinished and not any(c.startswith("results/normal/") for c in chains), chains
+    normal = sorted(o for r, o in plan if o and o.startswith("results/normal/"))
+    assert all(o.startswith("results/normal/datasets/") for o in normal), normal
+    assert counts.get("config_snapshot") == 1 and counts.get("report") == 1, counts
+    assert "Code has changed" not in out, out[-3000:]
 
-    counts, out = dry_run(repo, *normal)
-    assert counts == {} and "Nothing to be done" in out, counts
-    counts, out = dry_run(repo)
-    planned = [line.split("output: ")[1] for line in out.splitlines() if "output: " in line
-               and "/chains/" in line and line.strip().endswith("summary.json")]
-    assert counts.get("chain") == 12 and counts.get("config_snapshot") == 1, counts
-    assert {p.split("/")[1] for p in planned} == {"short_body", "double_delay", "other_cost"}, planned
-    assert counts.get("report") == 1, counts
-    # and the normal profile again: the clone's dates are those of the committed run once more
-    counts, out = dry_run(repo, *normal)
+    then = clone_of_the_study(tmp_path, "then")
+    for profile in ("profiles/normal.yaml", "profiles/published.yaml"):
+        if profile.endswith("published.yaml") and not (tmp_path / "then" / "shared" / "data" / "published").exists():
+            continue                                  # the paper's files are not here
+        counts, out = dry_run(then, "--configfile", profile)
+        assert counts == {} and "Nothing to be done" in out, (profile, counts)
+    counts, out = dry_run(then)
+    assert planned_jobs(out) == plan
+    # and the first clone, after the normal profile: its dates are the committed run's again
+    counts, out = dry_run(first, "--configfile", "profiles/normal.yaml")
     assert counts == {} and "Nothing to be done" in out, counts
 
 

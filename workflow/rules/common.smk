@@ -60,13 +60,17 @@ def A_values(cond):
 
 
 def get_modulator_source(cond, seed, A):
-    """A modulator's input: the given CSV of a condition with given modulators, else its dataset.
-    A given CSV (the paper's published files, outside the checkout) is dated by its download, not
-    by what it holds: its date is not a reason to rerun (ancient); another file named is."""
+    """A modulator's input: the given CSV of a condition with given modulators, else its
+    dataset's two chains (their summary.json files; the fit reads the rows from their parts, as
+    the merge does). Not the merged working copy, which is not committed: a fresh clone makes it
+    again for the notebooks that read it, and a fit of it would then be made again too, with
+    every gait table after it. A given CSV (the paper's published files, outside the checkout)
+    is dated by its download, not by what it holds: its date is not a reason to rerun
+    (ancient); another file named is."""
     given = COND[cond].modulators
     if given:
         return ancient(given[float(A)])
-    return f"{R}/{cond}/datasets/seed{seed}.parquet"
+    return [chain_summary(cond, seed, d) for d in ("up", "down")]
 
 
 def families(cond):

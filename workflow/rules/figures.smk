@@ -12,9 +12,9 @@ TABS = f"{R}/tables"
 
 # A fresh clone dates every file by its checkout: give the committed files the age of their
 # commits (the run's files: the run's last commit), so that a committed, up-to-date run plans no
-# job (once, before Snakemake has records here, and only for the config the run was made with;
-# reflexlib.checkout)
-settle_checkout(workflow.basedir, R, config)
+# job (while Snakemake has no records here; what a config other than the run's changes is made
+# again: reflexlib.checkout)
+settle_checkout(workflow.basedir, R, config, workflow.configfiles)
 
 
 #: the figure groups of `snakemake --report` (one notebook each)

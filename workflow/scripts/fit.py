@@ -1,14 +1,15 @@
-"""Rule modulator: the PWLS modulator of one dataset for one A (protocol.md §2), or a given
-modulator (a condition with ``modulators:``, e.g. the paper's published ones), checked and copied.
+"""Rule modulator: the PWLS modulator of one dataset for one A (protocol.md §2), read from the
+dataset's two chains, or a given modulator (a condition with ``modulators:``, e.g. the paper's
+published ones), checked and copied.
 
 Beside the CSV goes the fit's record (``reflexlib.pwls.fit_record_path``): A, M, samples and the
 speed span of the data, so gaits outside it warn. A given modulator keeps the record it came with
 (none for the published files: span unknown)."""
 import warnings
-
-import pandas as pd
+from pathlib import Path
 
 from reflexlib.pwls import Modulator, fit_modulator
+from reflexlib.search import read_dataset
 from reflexlib.study import condition
 
 
@@ -22,7 +23,8 @@ def main(sm):
             span = "unknown" if mod.speed_range is None else "{:.3f}-{:.3f} m/s".format(*mod.speed_range)
             print(f"given modulator for A={A:g}: {sm.input[0]} (speed span of its data: {span})", file=log)
             return
-        ds = pd.read_parquet(sm.input[0])
+        # the dataset's rows from its chains' parts (the same frame as rule dataset's merge)
+        ds = read_dataset(*(Path(p).parent for p in sm.input))
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             mod = fit_modulator(ds, A, degree=cond.degree, M=cond.M)
