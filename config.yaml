@@ -16,6 +16,8 @@ workers: 2
 progress_interval: 300         # seconds between the study's progress lines on the terminal
 # Schwartz et al. (2008) supplementary spreadsheet for the human curves of Fig 8; not shipped.
 human_data: ../shared/data/schwartz2008_gait.xls
+# The published run's search logs per target (chain-swap check beside the published chains); not shipped.
+published_logs: ../shared/data/published/search_targets.csv
 run: [normal, short_body, double_delay, other_cost]
 figure_condition: normal
 

@@ -27,7 +27,8 @@ import pandas as pd
 
 from .study import format_A
 
-__all__ = ["Context", "Claim", "CLAIMS", "VERDICTS", "verdicts", "mean_std", "protocol_note"]
+__all__ = ["Context", "Claim", "CLAIMS", "VERDICTS", "verdicts", "mean_std", "protocol_note",
+           "leave_one_out_verdicts", "survival"]
 
 REPRODUCED, PARTLY, NOT_REPRODUCED = "reproduced", "partly", "not reproduced"
 NOT_TESTABLE, NOT_APPLICABLE = "not testable", "not applicable"
@@ -148,6 +149,11 @@ class Claim:
     check: Callable[[Mapping, Context], tuple]
     gaits: bool = True
     """Whether the claim rests on generated gaits (so on the gait protocol)."""
+    table: str | None = None
+    """The ∫CoT table the claim reads (Figs 10, 12, 14, 18), for its ``rule`` and for the
+    leave-one-target-out check (its ``loo_<table>`` twin: :func:`leave_one_out_verdicts`)."""
+    condition: str | None = None
+    """The condition of the table's rows the claim reads (Fig 18), None: the figure condition."""
 
 
 def protocol_note(protocol: Mapping) -> str | None:
@@ -389,16 +395,29 @@ def check_cot_range(tables, ctx):
 
 
 # ---------------------------------------------------------------- ∫CoT (Figs 10-14)
+def _ranges(t) -> list:
+    """The ∫CoT ranges of a table's fits: per dataset where the table has them (the recorded rule of
+    reflexlib.analysis.rule_table), else its one v_min–v_max."""
+    cols = [c for c in t.columns if c.startswith("v_min_dataset")]
+    pairs = ([(r[c], r[c.replace("v_min", "v_max")]) for _, r in t.iterrows() for c in cols] if cols
+             else list(zip(t["v_min"], t["v_max"])))
+    return sorted({(float(a), float(b)) for a, b in pairs if np.isfinite(float(a)) and np.isfinite(float(b))})
+
+
 def _over(t) -> str:
-    return f"∫CoT over {float(t['v_min'].iloc[0]):g}–{float(t['v_max'].iloc[0]):g} m/s"
+    r = _ranges(t)
+    return "∫CoT over " + (", ".join(f"{a:g}–{b:g}" for a, b in r) if r else "no range") + " m/s"
 
 
 def _range_why(t) -> str | None:
-    """Why a relative ∫CoT's size is not comparable (range narrower than CORE_RANGE), or None."""
-    lo, hi = float(t["v_min"].iloc[0]), float(t["v_max"].iloc[0])
+    """Why a relative ∫CoT's size is not comparable (a fit's range narrower than CORE_RANGE), or None."""
+    r = _ranges(t)
+    if not r:
+        return "no ∫CoT range: too few steady gaits"
+    lo, hi = max(a for a, _ in r), min(b for _, b in r)
     if lo <= CORE_RANGE[0] + 1e-9 and hi >= CORE_RANGE[1] - 1e-9:
         return None
-    return (f"∫CoT over {lo:g}–{hi:g} m/s, narrower than the paper's ranges (all cover "
+    return (f"{_over(t)}, narrower than the paper's ranges (all cover "
             f"{CORE_RANGE[0]:g}–{CORE_RANGE[1]:g}): the size of a change depends on the range")
 
 
@@ -500,14 +519,18 @@ def circuits_verdict(c12, all56, t) -> tuple:
     return ours, n, PARTLY, f"1&2 lower ∫CoT, but by {gap:.4f} less than all 56 (> {MATCH_TOL}); {span}"
 
 
-def check_circuits(tables, ctx):
-    t, out = _figure_table(tables, ctx, "fig14_circuits")
-    if t is None:
-        return out
-    by = {r["variant"]: _per_dataset(r, "rel_dataset") for _, r in t.iterrows()}
-    if "circuits12" not in by or "all" not in by:
-        return "—", 0, NOT_TESTABLE, "no circuits12 or all row"
-    return circuits_verdict(by["circuits12"], by["all"], t)
+def check_circuits(name):
+    """Fig 14 from table ``name``: the script's way (fig14_circuits, the published numbers') or
+    the text's (fig14_circuits_text: gaits missing their target by more than max_miss left out)."""
+    def check(tables, ctx):
+        t, out = _figure_table(tables, ctx, name)
+        if t is None:
+            return out
+        by = {r["variant"]: _per_dataset(r, "rel_dataset") for _, r in t.iterrows()}
+        if "circuits12" not in by or "all" not in by:
+            return "—", 0, NOT_TESTABLE, "no circuits12 or all row"
+        return circuits_verdict(by["circuits12"], by["all"], t)
+    return check
 
 
 def check_robustness(cond):
@@ -522,42 +545,73 @@ def check_robustness(cond):
     return check
 
 
-# ---------------------------------------------------------------- Figs 15-17
+# ---------------------------------------------------------------- Figs 8, 9 and 15-17
+# The figures draw the first dataset's runs (protocol.md §4); the tables hold every dataset's
+# (column ``dataset``; a table without it is one dataset's), so these verdicts rest on n = datasets.
+def _by_dataset(t):
+    """{dataset: rows} of a figure-run table."""
+    if "dataset" not in t.columns:
+        return {1: t}
+    return {int(d): g for d, g in t.groupby("dataset", sort=True)}
+
+
+def _each(values: dict, fmt) -> str:
+    """The per-dataset values, e.g. "dataset 1 -9.9%, 2 -3.1%, 3 -5.0%"."""
+    return "dataset " + ", ".join(f"{d} {fmt(v)}" for d, v in values.items())
+
+
 def check_energy(tables, ctx):
+    """The mean change over datasets of HFL, GLU and HAM's energy with circuits 1&2 (Fig 15)."""
     t, out = _figure_table(tables, ctx, "fig15_muscle_energy")
     if t is None:
         return out
-    e = t.set_index("muscle")
-    if not {"HFL", "GLU", "HAM"} <= set(e.index) or e.loc[["HFL", "GLU", "HAM"], "A1"].isna().any():
+    change = {}
+    for d, g in _by_dataset(t).items():
+        e = g.set_index("muscle")
+        if {"HFL", "GLU", "HAM"} <= set(e.index) and not e.loc[["HFL", "GLU", "HAM"], "A1"].isna().any():
+            change[d] = {m: float(e.loc[m, "circuits12_minus_A1"] / e.loc[m, "A1"]) for m in ("HFL", "GLU", "HAM")}
+    if not change:
         return "—", 0, NOT_TESTABLE, "no energy of HFL, GLU and HAM"
-    change = {m: float(e.loc[m, "circuits12_minus_A1"] / e.loc[m, "A1"]) for m in ("HFL", "GLU", "HAM")}
-    ours = ", ".join(f"{m} {100 * c:+.1f}%" for m, c in change.items())
-    v = float(e["v_tar"].iloc[0]) if "v_tar" in e else np.nan
-    at = f" (at v_tar = {v:g} m/s{'' if v == 1.0 else ', the paper 1.0'})"
-    if all(c <= -DROP_TOL for c in change.values()):
-        return ours, 1, REPRODUCED, f"all three at least {DROP_TOL:.0%} lower{at}"
-    if change["HFL"] <= -DROP_TOL:
-        return ours, 1, PARTLY, f"HFL at least {DROP_TOL:.0%} lower, not GLU and HAM both{at}"
-    return ours, 1, NOT_REPRODUCED, f"HFL not {DROP_TOL:.0%} lower{at}"
+    mean = {m: float(np.mean([c[m] for c in change.values()])) for m in ("HFL", "GLU", "HAM")}
+    ours = "; ".join(f"{m} {_ms([c[m] for c in change.values()], 1, 100, '%')} ("
+                     + _each({d: c[m] for d, c in change.items()}, lambda x: f"{100 * x:+.1f}%") + ")"
+                     for m in mean)
+    v = float(t["v_tar"].iloc[0]) if "v_tar" in t else np.nan
+    at = f" (at v_tar = {v:g} m/s{'' if v == 1.0 else ', the paper 1.0'}"
+    if "work_factor" in t:
+        at += f"; work × {float(t['work_factor'].iloc[0]):g}, start {float(t['start_target'].iloc[0]):g} m/s"
+    at += ")"
+    n = len(change)
+    if all(c <= -DROP_TOL for c in mean.values()):
+        return ours, n, REPRODUCED, f"the mean of all three at least {DROP_TOL:.0%} lower{at}"
+    if mean["HFL"] <= -DROP_TOL:
+        return ours, n, PARTLY, f"the mean of HFL at least {DROP_TOL:.0%} lower, not of GLU and HAM both{at}"
+    return ours, n, NOT_REPRODUCED, f"the mean of HFL not {DROP_TOL:.0%} lower{at}"
 
 
 def check_swing(tables, ctx):
+    """The mean change over datasets of the HFL's mean stimulation in swing (Fig 17)."""
     t, out = _figure_table(tables, ctx, "fig17_hfl_swing")
     if t is None:
         return out
-    u = t.set_index("variant")["mean_u_HFL_swing"]
-    if not {"A1", "circuits12"} <= set(u.index) or not np.isfinite(u[["A1", "circuits12"]]).all():
+    change = {}
+    for d, g in _by_dataset(t).items():
+        u = g.set_index("variant")["mean_u_HFL_swing"]
+        if {"A1", "circuits12"} <= set(u.index) and np.isfinite(u[["A1", "circuits12"]]).all():
+            change[d] = float(u["circuits12"] / u["A1"] - 1)
+    if not change:
         return "—", 0, NOT_TESTABLE, "no complete swing of A = 1 and circuits 1&2"
-    change = float(u["circuits12"] / u["A1"] - 1)
-    ours = f"mean u in swing {u['A1']:.3f} → {u['circuits12']:.3f} ({100 * change:+.1f}%)"
-    if change <= -DROP_TOL:
-        return ours, 1, REPRODUCED, f"at least {DROP_TOL:.0%} lower"
-    if change < 0:
-        return ours, 1, PARTLY, f"lower by less than {DROP_TOL:.0%}"
-    return ours, 1, NOT_REPRODUCED, "not lower"
+    m = float(np.mean(list(change.values())))
+    ours = (f"mean u in swing {_ms(list(change.values()), 1, 100, '%')} ("
+            + _each(change, lambda x: f"{100 * x:+.1f}%") + ")")
+    n = len(change)
+    if m <= -DROP_TOL:
+        return ours, n, REPRODUCED, f"the mean at least {DROP_TOL:.0%} lower"
+    if m < 0:
+        return ours, n, PARTLY, f"the mean lower by less than {DROP_TOL:.0%}"
+    return ours, n, NOT_REPRODUCED, "the mean not lower"
 
 
-# ---------------------------------------------------------------- Figs 8-9
 def _correlation(tables, ctx, variables):
     t, out = _figure_table(tables, ctx, "fig08_correlation")
     if t is None:
@@ -565,20 +619,25 @@ def _correlation(tables, ctx, variables):
     t = t[t["steady"].astype(bool) & t["variable"].isin(variables) & t["R"].notna()]
     if not len(t):
         return None, ("—", 0, NOT_TESTABLE, "n = 0: no steady gait with a complete cycle")
-    speeds = sorted(t["speed"].unique())
-    note = "" if speeds == list(PAPER_FIG8_SPEEDS) else f" (at {_speeds(speeds)} m/s, the paper's 0.9, 1.25, 1.6)"
-    return (t, 1, note), None           # one modulator: the figure condition's first dataset
+    by = _by_dataset(t)
+    speeds = {d: sorted(g["speed"].unique()) for d, g in by.items()}
+    odd = {d: v for d, v in speeds.items() if v != list(PAPER_FIG8_SPEEDS)}
+    note = ("" if not odd else " (" + "; ".join(f"dataset {d} at {_speeds(v)} m/s" for d, v in odd.items())
+            + ", the paper's 0.9, 1.25, 1.6)")
+    return (t, by, note), None
 
 
 def check_hip_knee(tables, ctx):
     got, out = _correlation(tables, ctx, ("hip", "knee"))
     if got is None:
         return out
-    t, n, note = got
+    t, by, note = got
     lo = t.groupby("variable")["R"].min()
-    ours = ", ".join(f"{v} R ≥ {r:.3f}" for v, r in lo.items())
+    ours = (", ".join(f"{v} R ≥ {r:.3f}" for v, r in lo.items()) + " ("
+            + _each({d: g["R"].min() for d, g in by.items()}, lambda x: f"≥ {x:.3f}") + ")")
+    n = len(by)
     if (lo > R_HIGH).all() and len(lo) == 2:
-        return ours, n, REPRODUCED, f"R > {R_HIGH} at every speed{note}"
+        return ours, n, REPRODUCED, f"R > {R_HIGH} at every speed of every dataset{note}"
     if (lo > R_PARTLY).all():
         return ours, n, PARTLY, f"R > {R_PARTLY}, not > {R_HIGH} everywhere{note}"
     return ours, n, NOT_REPRODUCED, f"R ≤ {R_PARTLY} somewhere{note}"
@@ -588,11 +647,13 @@ def check_ankle(tables, ctx):
     got, out = _correlation(tables, ctx, ("ankle",))
     if got is None:
         return out
-    t, n, note = got
+    t, by, note = got
     worst = float(t["R"].abs().max())
-    ours = "ankle R " + ", ".join(f"{r:+.2f}" for r in t["R"])
+    ours = "ankle R " + _each({d: list(g["R"]) for d, g in by.items()},
+                              lambda rs: " ".join(f"{r:+.2f}" for r in rs))
+    n = len(by)
     if worst <= R_NEAR_ZERO:
-        return ours, n, REPRODUCED, f"|R| ≤ {R_NEAR_ZERO} at every speed{note}"
+        return ours, n, REPRODUCED, f"|R| ≤ {R_NEAR_ZERO} at every speed of every dataset{note}"
     if worst <= R_NEAR_ZERO_PARTLY:
         return ours, n, PARTLY, f"|R| ≤ {R_NEAR_ZERO_PARTLY}, not ≤ {R_NEAR_ZERO}{note}"
     return ours, n, NOT_REPRODUCED, f"|R| > {R_NEAR_ZERO_PARTLY} somewhere{note}"
@@ -602,9 +663,11 @@ def check_grf(tables, ctx):
     got, out = _correlation(tables, ctx, ("grf_z", "grf_x"))
     if got is None:
         return out
-    t, n, note = got
+    t, by, note = got
     pos = int((t["R"] > 0).sum())
-    ours = f"{pos} of {len(t)} GRF R > 0 (min {t['R'].min():+.2f})"
+    ours = (f"{pos} of {len(t)} GRF R > 0 (min {t['R'].min():+.2f}; "
+            + _each({d: g["R"].min() for d, g in by.items()}, lambda x: f"min {x:+.2f}") + ")")
+    n = len(by)
     if pos == len(t):
         return ours, n, REPRODUCED, f"every GRF R positive{note}"
     if pos > len(t) / 2:
@@ -613,31 +676,43 @@ def check_grf(tables, ctx):
 
 
 def check_tracking(tables, ctx):
+    """Fig 9 for every dataset's modulator: each schedule walked to its end within the tolerance."""
     t, out = _figure_table(tables, ctx, "fig09_tracking")
     if t is None:
         return out
     # the paper's measure (against a 1 s moving average) where the table has it, else the strides'
     rms_col, lag_col, against = (("rms_error_ma1s", "lag_ma1s", "against the 1 s average")
                                  if "rms_error_ma1s" in t else ("rms_error", "lag_s", "of the strides"))
-    parts, good, walked = [], 0, 0
-    for (name, (rms0, lag0)), (_, r) in zip(PAPER_TRACKING.items(), t.sort_values("schedule").iterrows()):
-        if not bool(r["steady"]):
-            parts.append(f"({name}) {r['status']} at {float(r['walked_s']):.1f} s")
-            continue
-        walked += 1
-        retried = (f" (retry, attempt {int(r['attempts'])})"
-                   if "attempts" in r and pd.notna(r["attempts"]) and int(r["attempts"]) > 1 else "")
-        parts.append(f"({name}) RMS {float(r[rms_col]):.3f} m/s, lag {float(r[lag_col]):.3f} s{retried}")
-        good += abs(r[rms_col] - rms0) <= TRACK_RMS_TOL and abs(r[lag_col] - lag0) <= TRACK_LAG_TOL
-    ours, tol = "; ".join(parts), f"RMS ± {TRACK_RMS_TOL} m/s, lag ± {TRACK_LAG_TOL} s {against}"
-    if good == len(PAPER_TRACKING):
-        return ours, 1, REPRODUCED, f"both schedules walked to the end, within {tol}"
+    by = _by_dataset(t)
+    parts, good, walked, runs = [], 0, 0, 0
+    for d, g in by.items():
+        each = []
+        for (name, (rms0, lag0)), (_, r) in zip(PAPER_TRACKING.items(), g.sort_values("schedule").iterrows()):
+            runs += 1
+            if not bool(r["steady"]):
+                each.append(f"({name}) {r['status']} at {float(r['walked_s']):.1f} s")
+                continue
+            walked += 1
+            retried = (f" (retry, attempt {int(r['attempts'])})"
+                       if "attempts" in r and pd.notna(r["attempts"]) and int(r["attempts"]) > 1 else "")
+            each.append(f"({name}) RMS {float(r[rms_col]):.3f} m/s, lag {float(r[lag_col]):.3f} s{retried}")
+            good += abs(r[rms_col] - rms0) <= TRACK_RMS_TOL and abs(r[lag_col] - lag0) <= TRACK_LAG_TOL
+        parts.append((f"dataset {d}: " if "dataset" in t else "") + "; ".join(each))
+    ours, tol = " — ".join(parts), f"RMS ± {TRACK_RMS_TOL} m/s, lag ± {TRACK_LAG_TOL} s {against}"
+    n = len(by)
+    if good == runs:
+        return ours, n, REPRODUCED, f"every schedule of every dataset walked to the end, within {tol}"
     if good:
-        return ours, 1, PARTLY, f"{good} of 2 schedules walked to the end within {tol}"
-    return ours, 1, NOT_REPRODUCED, (f"no schedule within {tol}" if walked else "both schedules fell")
+        return ours, n, PARTLY, f"{good} of {runs} schedules walked to the end within {tol}"
+    return ours, n, NOT_REPRODUCED, (f"no schedule within {tol} ({walked} of {runs} walked to the end)"
+                                     if walked else f"all {runs} schedules fell")
 
 
 # ---------------------------------------------------------------- the claims
+FIG10, FIG12, FIG14, FIG14_TEXT, FIG18 = ("fig10_relative_integrated_cot", "fig12_substitution_ranking",
+                                          "fig14_circuits", "fig14_circuits_text", "fig18_robustness")
+LOO_PREFIX = "loo_"
+"""The leave-one-target-out twin of a ∫CoT table (reflexlib.analysis.leave_one_out)."""
 def _circ(cond):
     (c, cs), (a, s) = PAPER_CIRCUITS[cond]
     return f"1&2 {c:.5f} ± {cs:.5f} vs all {a:.5f} ± {s:.5f}"
@@ -666,11 +741,17 @@ CLAIMS = (
     Claim("speed_error", "Fig 10", "measured speed near the target", "within about 0.04 m/s", check_speed_error),
     Claim("cot_range", "Fig 10", "CoT of the generated gaits", "about 0.44–0.57", check_cot_range),
     Claim("falls_with_A", "Fig 10", "relative ∫CoT falls as A grows",
-          "0.99685, 0.99493, 0.99283, 0.99105 at A = 10, 10², 10⁴, 10⁶", check_falls_with_A),
-    Claim("rel_A1e6", "Fig 10", "relative ∫CoT at A = 10⁶ (about −1%)", "0.99105 ± 0.00286 (n = 3)", check_rel_Amax),
+          "0.99685, 0.99493, 0.99283, 0.99105 at A = 10, 10², 10⁴, 10⁶", check_falls_with_A,
+          table=FIG10),
+    Claim("rel_A1e6", "Fig 10", "relative ∫CoT at A = 10⁶ (about −1%)", "0.99105 ± 0.00286 (n = 3)", check_rel_Amax,
+          table=FIG10),
     Claim("top_parameters", "Figs 11–12", "only G_HFL, l_off_HAM, theta_ref move ∫CoT by > 0.5%",
-          "G_HFL 1.12%, l_off_HAM 0.89%, theta_ref 0.71% (n = 3)", check_top_parameters),
-    Claim("circuits", "Fig 14", "circuits 1&2 as good as all 56", _circ("normal") + " (n = 3)", check_circuits),
+          "G_HFL 1.12%, l_off_HAM 0.89%, theta_ref 0.71% (n = 3)", check_top_parameters, table=FIG12),
+    Claim("circuits", "Fig 14", "circuits 1&2 as good as all 56 (the script's way)", _circ("normal") + " (n = 3)",
+          check_circuits(FIG14), table=FIG14),
+    Claim("circuits_text", "Fig 14", "circuits 1&2 as good as all 56 (the text's way: gaits off the target "
+          "by > 0.05 m/s left out)", _circ("normal") + " (n = 3; the script's)", check_circuits(FIG14_TEXT),
+          table=FIG14_TEXT),
     Claim("energy", "Fig 15", "HFL, GLU and HAM spend less energy with circuits 1&2",
           "reduced (1.0 m/s, 30 m)", check_energy),
     Claim("swing", "Fig 17", "HFL stimulation in swing drops with circuits 1&2", "drops", check_swing),
@@ -680,19 +761,54 @@ CLAIMS = (
     Claim("tracking", "Fig 9", "speed control (a) 0.75→1.6→0.75, (b) 1.2→…→1.3",
           "RMS 0.034 / 0.028 m/s, lag 0.25 / 0.275 s", check_tracking),
     *(Claim(f"robust_{c}", "Fig 18", f"{c.replace('_', ' ')}: circuits 1&2 comparable to all 56",
-            _circ(c) + " (n = 2)", check_robustness(c)) for c in ("short_body", "double_delay", "other_cost")),
+            _circ(c) + " (n = 2)", check_robustness(c), table=FIG18, condition=c)
+      for c in ("short_body", "double_delay", "other_cost")),
 )
 
 
+def leave_one_out_verdicts(claim: Claim, tables: Mapping, ctx: Context) -> pd.DataFrame | None:
+    """The claim's verdict with each single target of each dataset left out of every fit (beyond
+    the paper; no new simulation): its table replaced by each block of its ``loo_`` twin. One row
+    per omission (``omit_dataset``, ``omit_target``, ``ours``, ``verdict``); None without a twin."""
+    loo = tables.get(LOO_PREFIX + claim.table) if claim.table else None
+    if loo is None or not len(loo):
+        return None
+    if claim.condition is not None and "condition" in loo.columns:
+        loo = loo[loo["condition"] == claim.condition]
+    rows = []
+    for (d, t), block in loo.groupby(["omit_dataset", "omit_target"], sort=False):
+        ours, _, verdict, _ = claim.check({**tables, claim.table: block.drop(columns=["omit_dataset", "omit_target"])},
+                                          ctx)
+        rows.append(dict(omit_dataset=d, omit_target=float(t), ours=ours, verdict=verdict))
+    return pd.DataFrame(rows) if rows else None
+
+
+def survival(verdict: str, loo: pd.DataFrame | None) -> str:
+    """Whether a verdict survives every single omission, as the claims table says it."""
+    if loo is None or verdict in (NOT_TESTABLE, NOT_APPLICABLE):
+        return "—"
+    moved = loo[loo["verdict"] != verdict]
+    if not len(moved):
+        return f"survives all {len(loo)} omissions"
+    return (f"{len(moved)} of {len(loo)} omissions move it: "
+            + "; ".join(f"without {r.omit_target:g} of dataset {r.omit_dataset}: {r.verdict}"
+                        for r in moved.head(4).itertuples()) + (" …" if len(moved) > 4 else ""))
+
+
 def verdicts(tables: Mapping[str, pd.DataFrame | None], ctx: Context = Context()) -> pd.DataFrame:
-    """One row per claim of :data:`CLAIMS`: figure, claim, paper, ours, n, verdict, why. A claim
-    on generated gaits made with another protocol than the paper's is not testable (ours shown)."""
+    """One row per claim of :data:`CLAIMS`: figure, claim, paper, ours, n, verdict, why, the
+    ∫CoT table's recorded rule (``rule``) and whether the verdict survives leaving out any single
+    target (``loo``, :func:`leave_one_out_verdicts`). A claim on generated gaits made with another
+    protocol than the paper's is not testable (ours shown)."""
     rows = []
     for c in CLAIMS:
         ours, n, verdict, why = c.check(tables, ctx)
         assert verdict in VERDICTS, verdict
         if c.gaits and ctx.protocol and verdict in (REPRODUCED, PARTLY, NOT_REPRODUCED):
             verdict, why = NOT_TESTABLE, f"{ctx.protocol}; else {verdict}: {why}"
+        t = tables.get(c.table) if c.table else None
+        rule = str(t["rule"].iloc[0]) if t is not None and "rule" in t.columns and len(t) else ""
         rows.append(dict(key=c.key, figure=c.figure, claim=c.claim, paper=c.paper,
-                         ours="—" if ours is None else ours, n=int(n), verdict=verdict, why=why))
+                         ours="—" if ours is None else ours, n=int(n), verdict=verdict, why=why,
+                         loo=survival(verdict, leave_one_out_verdicts(c, tables, ctx)), rule=rule))
     return pd.DataFrame(rows)

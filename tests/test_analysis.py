@@ -121,6 +121,58 @@ def test_substitution_identical_is_zero_and_ranking():
 
 
 # ---- gait cycles --------------------------------------------------------------------------------
+# ---- the recorded rule of Figs 10, 12, 14, 18 (protocol.md §4, "Which points enter a fit") -------
+def test_rule_range_is_the_targets_span_on_the_grid_within_cot_range():
+    assert an.rule_range([0.75, 0.8, 1.6], (0.7, 1.6)) == (0.7, 1.6)        # the paper's 0.7 for 0.75
+    assert an.rule_range([0.8, 0.9, 1.5], (0.7, 1.6)) == (0.8, 1.5)
+    assert an.rule_range([0.8, 1.6], (0.9, 1.5)) == (0.9, 1.5)              # cot_range bounds it
+    assert all(np.isnan(an.rule_range([], (0.7, 1.6))))
+
+
+def test_paired_rule_fits_variant_and_base_on_the_same_targets():
+    """A target where the base fell is left out of the variant's fit too, and an end the pair does
+    not share moves the range: base and variant are never fitted on different points."""
+    t = conditions(["base", "low"], [Q, tuple(np.array(Q) * 0.9)], key="variant")
+    fell = (t["variant"] == "base") & (t["dataset"] == "d1") & t["target"].isin([0.75, 1.0])
+    t.loc[fell, "steady"] = False
+    t.loc[fell, ["speed", "cot"]] = np.nan
+    pi = an.paired_integrals(t, key="variant", baseline="base", cot_range=(0.7, 1.6)).set_index(["key", "dataset"])
+    low = pi.loc[("low", "d1")]
+    assert low["n_points"] == 8 and low["dropped"] == "0.75 1"
+    assert (low["v_min"], low["v_max"]) == (0.8, 1.6)
+    assert low["int"] / low["int_base"] == pytest.approx(0.9, rel=1e-9)
+    assert pi.loc[("low", "d2"), "n_points"] == 10 and pi.loc[("low", "d2"), "v_min"] == 0.7
+    # the text's rule of Fig 14: a steady gait missing its target leaves the pair too
+    t.loc[(t["variant"] == "low") & (t["dataset"] == "d2") & (t["target"] == 1.6), "speed"] = 1.5
+    miss = an.paired_integrals(t, key="variant", baseline="base", cot_range=(0.7, 1.6), max_miss=0.05)
+    assert miss.set_index(["key", "dataset"]).loc[("low", "d2"), "dropped"] == "1.6"
+
+
+def test_rule_table_measures_and_records_the_rule():
+    keys = ["base", "G_HFL", "theta_ref"]
+    t = conditions(keys, [Q, Q, tuple(np.array(Q) * 1.03)], key="variant")
+    rel = an.rule_table(t, key="variant", baseline="base", cot_range=(0.7, 1.6))
+    assert list(rel["variant"]) == keys and rel["mean"].tolist() == pytest.approx([1, 1, 1.03])
+    assert {"rel_dataset" + d for d in ("d1", "d2", "d3")} <= set(rel.columns)
+    assert rel["rule"].iloc[0] == an.point_rule() and "paired" in rel["rule"].iloc[0]
+    delta = an.ranked(an.rule_table(t, key="variant", baseline="base", cot_range=(0.7, 1.6),
+                                    measure="delta", keys=["G_HFL", "theta_ref", "G_SOL"]))
+    assert list(delta["variant"]) == ["theta_ref", "G_HFL", "G_SOL"]      # G_SOL: no rows, unranked
+    assert delta["mean"].iloc[0] == pytest.approx(0.03) and pd.isna(delta["rank"].iloc[2])
+
+
+def test_leave_one_out_leaves_each_target_of_each_dataset_out_on_the_full_range():
+    t = conditions(["base", "low"], [Q, tuple(np.array(Q) * 0.9)], datasets=("d1", "d2"), key="variant")
+    t.loc[(t["variant"] == "low") & (t["dataset"] == "d1") & (t["target"] == 1.6), "cot"] *= 0.5   # one odd gait
+    make = lambda **kw: an.rule_table(t, key="variant", baseline="base", cot_range=(0.7, 1.6), **kw)
+    loo = an.leave_one_out(t, make, key="variant")
+    assert loo.groupby(["omit_dataset", "omit_target"]).ngroups == 2 * len(TARGETS)
+    low = loo[loo["variant"] == "low"].set_index(["omit_dataset", "omit_target"])
+    assert low.loc[("d1", 1.6), "rel_datasetd1"] == pytest.approx(0.9, rel=1e-9)   # the odd gait left out
+    assert low.loc[("d1", 1.6), "v_max_datasetd1"] == 1.6                         # on the full range
+    assert low.loc[("d2", 1.6), "rel_datasetd1"] < 0.89                            # d1 keeps it
+
+
 def synthetic_trace(period=1.1, stance=0.6, dt=0.005, T=12.0):
     t = np.arange(1, int(round(T / dt)) + 1) * dt
     phase = ((t - 0.3) / period) % 1.0            # heel strikes at 0.3 + k·period
@@ -172,6 +224,18 @@ def test_muscle_energy_constant_power():
     assert "total" not in e.index
     w = an.muscle_energy(tr, distance_window=(2.4, 6.0))    # x = 1.2 t: t in (2, 5]
     assert w["HFL"] == pytest.approx(15 * 3.0)
+
+
+
+def test_muscle_energy_weighs_the_shortening_work():
+    """Fig 15 as the published script: the work term without the cost's 1.25 factor."""
+    tr = synthetic_trace(dt=0.005, T=10.0).assign(work_HFL_r=2.5, work_HFL_l=0.0, work_GLU_r=0.0,
+                                                  work_GLU_l=1.25)
+    e = an.muscle_energy(tr, work_factor=1.0)
+    assert e["HFL"] == pytest.approx((10 - 0.5 + 5) * 10.0) and e["GLU"] == pytest.approx((4 - 0.25) * 10.0)
+    assert an.muscle_energy(tr, work_factor=1.25)["HFL"] == pytest.approx(150.0)
+    with pytest.raises(ValueError, match="work_HFL_r"):
+        an.muscle_energy(synthetic_trace(), work_factor=1.0)
 
 
 # ---- human data and comparison ------------------------------------------------------------------

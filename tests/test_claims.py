@@ -73,7 +73,7 @@ def paper_tables(v_range=(0.7, 1.6)):
                        for cond, ((c, cs), (a, s)) in claims.PAPER_CIRCUITS.items() if cond != "normal"])
     return {"dataset_summary": ds, "dataset_walking_by_target": wt, "generated_gaits": gg,
             "fig10_relative_integrated_cot": fig10, "fig12_substitution_ranking": fig12,
-            "fig14_circuits": fig14, "fig15_muscle_energy": fig15, "fig17_hfl_swing": fig17,
+            "fig14_circuits": fig14, "fig14_circuits_text": fig14.copy(), "fig15_muscle_energy": fig15, "fig17_hfl_swing": fig17,
             "fig08_correlation": fig8, "fig09_tracking": fig9, "fig18_robustness": fig18}
 
 
@@ -228,3 +228,57 @@ def test_walking_fraction_per_target():
     assert r["ours"].startswith("14 targets")
     r = per_target(dict(t, dataset_walking_by_target=wt.assign(generations=20)))
     assert (r["verdict"], r["ours"]) == (NOT_TESTABLE, "—")
+
+
+def per_dataset(t, *frames):
+    """The figure-run tables of datasets 1-3: each dataset's copy of a one-dataset table."""
+    return pd.concat([t.assign(dataset=d) for d, t in zip((1, 2, 3), frames)], ignore_index=True)
+
+
+def test_figure_runs_are_judged_over_every_dataset():
+    """Figs 8, 9, 15 and 17 at n = datasets: every dataset's modulator runs them."""
+    t = paper_tables()
+    f15, f9, f8 = t["fig15_muscle_energy"], t["fig09_tracking"], t["fig08_correlation"]
+    hfl_up = f15.assign(circuits12_minus_A1=[40.0, -23.0, -97.0, 30.0])       # HFL rises in dataset 3
+    t["fig15_muscle_energy"] = per_dataset(f15, f15, f15, hfl_up)
+    fell = f9.assign(steady=False, status="fell (contact)", walked_s=5.0)
+    t["fig09_tracking"] = per_dataset(f9, f9, fell, fell)
+    low = f8.assign(R=np.where(f8["variable"] == "hip", 0.9, f8["R"]))
+    t["fig08_correlation"] = per_dataset(f8, f8, f8, low)
+    v = by_key(verdicts(t))
+    assert (v.loc[["energy", "tracking", "hip_knee", "ankle", "grf"], "n"] == 3).all()
+    # HFL: -8.6%, -8.6%, +4.4%: the mean is -4.3%, still at least 1% lower; GLU and HAM too
+    assert v.loc["energy", "verdict"] == REPRODUCED and "dataset 1 -8.6%, 2 -8.6%, 3 +4.4%" in v.loc["energy", "ours"]
+    assert v.loc["tracking", "verdict"] == PARTLY and "2 of 6 schedules" in v.loc["tracking", "why"]
+    assert v.loc["tracking", "ours"].startswith("dataset 1: (a) RMS 0.034 m/s")
+    assert v.loc["hip_knee", "verdict"] == PARTLY and "dataset 1 ≥ 0.960, 2 ≥ 0.960, 3 ≥ 0.900" in v.loc["hip_knee", "ours"]
+    t["fig09_tracking"] = per_dataset(f9, fell, fell, fell)
+    assert by_key(verdicts(t)).loc["tracking", "why"] == "all 6 schedules fell"
+
+
+def test_fig14_both_ways_and_the_rule_recorded():
+    t = paper_tables()
+    t["fig14_circuits"]["rule"] = "the script's points"
+    text = t["fig14_circuits_text"]
+    text.loc[text["variant"] == "circuits12", ["rel_dataset1", "rel_dataset2", "rel_dataset3"]] = 0.999
+    v = by_key(verdicts(t))
+    assert (v.loc["circuits", "verdict"], v.loc["circuits_text", "verdict"]) == (REPRODUCED, PARTLY)
+    assert v.loc["circuits", "rule"] == "the script's points" and v.loc["samples", "rule"] == ""
+
+
+def test_leave_one_target_out_says_which_omission_moves_a_verdict():
+    t = paper_tables()
+    fig14 = t["fig14_circuits"]
+    loo = pd.concat([fig14.assign(omit_dataset=d, omit_target=x) for d in (1, 2, 3) for x in (0.8, 1.6)],
+                    ignore_index=True)
+    odd = (loo["omit_dataset"] == 1) & (loo["omit_target"] == 1.6) & (loo["variant"] == "circuits12")
+    loo.loc[odd, ["rel_dataset1", "rel_dataset2", "rel_dataset3"]] = 1.001      # without it, no gain
+    t["loo_fig14_circuits"] = loo
+    t["loo_fig14_circuits_text"] = loo.assign(**{c: loo[c].where(~odd, 0.98)       # there a gain
+                                                 for c in ("rel_dataset1", "rel_dataset2", "rel_dataset3")})
+    v = by_key(verdicts(t))
+    assert v.loc["circuits", "loo"] == ("1 of 6 omissions move it: without 1.6 of dataset 1: not reproduced")
+    assert v.loc["circuits_text", "loo"] == "survives all 6 omissions"
+    assert v.loc["samples", "loo"] == "—"                        # no ∫CoT table
+    one = claims.leave_one_out_verdicts(claims.CLAIMS[[c.key for c in claims.CLAIMS].index("circuits")], t, Context())
+    assert list(one.columns) == ["omit_dataset", "omit_target", "ours", "verdict"] and len(one) == 6

@@ -131,11 +131,10 @@ def get_modulator(cond, seed, A):
     return f"{R}/{cond}/modulators/seed{seed}_A{A}.csv"
 
 
-def get_figure_runs():
-    """The traced runs notebooks 03 and 05 plot (reflexlib.figure_runs): their summary table and
-    one Parquet trace per run."""
-    folder = f"{R}/{FIG}/figure_runs"
-    return [f"{folder}/summary.csv"] + [f"{folder}/{n}.parquet" for n in run_names(config["figures"])]
+def figure_run_summaries(wildcards=None):
+    """The summary table of every dataset's traced runs of the figure condition (rule
+    figure_traces, reflexlib.figure_runs), in seed order: notebooks 03 and 05 draw the first."""
+    return [f"{R}/{FIG}/figure_runs/dataset{s}/summary.csv" for s in seeds(FIG)]
 
 
 def get_inputs_json(wildcards, input):
@@ -170,9 +169,22 @@ PLAN_KINDS = {"start": "start gaits", "dataset": "datasets", "modulator": "modul
 PROGRESS = []
 
 
+def study_chains():
+    """Every chain of the conditions run, finished or not, {name: (folder, planned trials)}: the
+    chains their datasets merge and those replaced (reflexlib status lists them all)."""
+    out = {}
+    for c in SEARCHED:
+        for summary in chain_summaries(c, lost=True):
+            folder = os.path.dirname(summary)
+            seed, direction = os.path.basename(folder)[len("seed"):].split("_")
+            out[os.path.relpath(folder, R)] = (folder, COND[c].chain_settings(int(seed), direction).trials)
+    return dict(sorted(out.items()))
+
+
 def write_study_plan(jobs):
     """Write this run's plan (reflexlib.progress.write_plan): each chain job with its planned
-    trials and the first output of every other job of PLAN_KINDS (a gait table with its log)."""
+    trials, every chain of the study, and the first output of every other job of PLAN_KINDS (a
+    gait table with its log)."""
     from reflexlib.progress import write_plan
     chains, products = {}, {k: [] for k in PLAN_KINDS.values()}
     for job in jobs:
@@ -186,7 +198,7 @@ def write_study_plan(jobs):
             out = str(job.output[0])
             products[kind].append([out, str(job.log[0])] if name == "gaits" else out)
     return write_plan(R, dict(sorted(chains.items())),
-                      {k: sorted(v) for k, v in products.items() if v})
+                      {k: sorted(v) for k, v in products.items() if v}, study_chains())
 
 
 def start_progress(jobs, interval):

@@ -93,16 +93,18 @@ rule nb_pwls:
 
 
 rule figure_traces:
-    """The traced runs of Figs 7-9 and 15-17 (reflexlib.figure_runs), so that notebooks 03 and
-    05 only plot."""
+    """The traced runs of Figs 7-9 and 15-17 of one dataset (reflexlib.figure_runs), so that
+    notebooks 03 and 05 only plot: every dataset's, the first drawn, all judged (n = datasets)."""
     input:
-        base=lambda w: get_modulator(FIG, seeds(FIG)[0], format_A(1)),
-        top=lambda w: get_modulator(FIG, seeds(FIG)[0], format_A(COND[FIG].A_max)),
+        base=lambda w: get_modulator(FIG, w.seed, format_A(1)),
+        top=lambda w: get_modulator(FIG, w.seed, format_A(COND[FIG].A_max)),
     output:
-        summary=get_figure_runs()[0],
-        traces=get_figure_runs()[1:],
+        summary=f"{R}/{FIG}/figure_runs/dataset{{seed}}/summary.csv",
+        traces=[f"{R}/{FIG}/figure_runs/dataset{{seed}}/{n}.parquet" for n in run_names(config["figures"])],
     log:
-        f"{R}/logs/figure_traces.log",
+        f"{R}/logs/figure_traces_dataset{{seed}}.log",
+    wildcard_constraints:
+        seed=r"\d+",
     params:
         figures=json.dumps(config["figures"], sort_keys=True),
         setup=lambda w: json.dumps(COND[FIG].setup.to_dict(), sort_keys=True),
@@ -113,10 +115,43 @@ rule figure_traces:
         "../scripts/figure_traces.py"
 
 
+def swaps_run():
+    """Whether rule chain_swaps runs: the figure condition has datasets of its own, more than one."""
+    return FIG in SEARCHED and len(seeds(FIG)) > 1
+
+
+#: the chain-swap check's tables (rule chain_swaps), when it runs
+SWAP_TABLES = [f"{TABS}/{n}.csv" for n in ("chain_swaps", "samples_by_target", "samples_by_speed")]
+
+
+rule chain_swaps:
+    """Beyond the paper (reflexlib.swaps): the A = 1 gaits of dataset chain_swaps.dataset refitted
+    with each other dataset's up or down chain, and every dataset's samples per chain target and
+    per speed, beside the published logs (REPORT.md: why that dataset's modulator walks worst)."""
+    input:
+        chains=lambda w: [p for p in chain_summaries(FIG)],
+    output:
+        gaits=SWAP_TABLES[0],
+        by_target=SWAP_TABLES[1],
+        by_speed=SWAP_TABLES[2],
+    log:
+        f"{R}/logs/chain_swaps.log",
+    params:
+        cache=f"{R}/cache/gaits",
+        swaps=json.dumps(config["chain_swaps"], sort_keys=True),
+        targets=lambda w: list(COND[FIG].gait_targets),
+        protocol=lambda w: str(COND[FIG].protocol),
+    threads: WORKERS
+    conda:
+        ENV
+    script:
+        "../scripts/chain_swaps.py"
+
+
 rule nb_gaits:
     input:
         cfg=f"{R}/config.json",
-        runs=get_figure_runs()[0],
+        runs=figure_run_summaries,
     output:
         nb=f"{NB}/03_gaits.ipynb",
         fig7=shown(f"{FIGS}/fig07_snapshots.png", "fig07", GAITS),
@@ -161,7 +196,7 @@ rule nb_circuits:
         gaits=lambda w: [f"{R}/{FIG}/gaits/seed{s}_{fam}.csv" for s in seeds(FIG)
                          for fam in families(FIG) if fam != "A"],
         mods=lambda w: [get_modulator(FIG, seeds(FIG)[0], a) for a in A_values(FIG)],
-        runs=get_figure_runs()[0],
+        runs=figure_run_summaries,
     output:
         nb=f"{NB}/05_circuits.ipynb",
         fig11=shown(f"{FIGS}/fig11_substitution.png", "fig11", CIRCUITS),
@@ -212,6 +247,7 @@ rule report:
         rules.nb_circuits.output,
         rules.nb_robustness.output,
         rules.nb_transitions.output,
+        swaps=SWAP_TABLES if swaps_run() else [],
     output:
         report=f"{R}/REPORT.md",
         manifest=f"{R}/manifest.json",

@@ -32,6 +32,22 @@ properties:
     type: [string, "null"]
     default: null
     description: path of Schwartz et al. 2008's spreadsheet (Fig 8); null to leave the human curves out
+  published_logs:
+    type: [string, "null"]
+    default: null
+    description: >
+      path of the published run's search logs per target (search_targets.csv of the data folder),
+      beside which the chain-swap check (chain_swaps) sets our samples per target; null: ours alone
+  chain_swaps:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >
+      beyond the paper (reflexlib.swaps, rule chain_swaps): refit the A = 1 modulator of one
+      dataset of the figure condition with another dataset's up or down chain and run its
+      generated gaits, to find which chain makes its gaits fall
+    properties:
+      dataset: {type: integer, minimum: 0, default: 1, description: the dataset whose chains are swapped (a seed of the figure condition)}
   run:
     type: array
     minItems: 1
@@ -52,6 +68,20 @@ properties:
         items: {type: number, exclusiveMinimum: 0}
         default: [0.9, 1.25, 1.6]
       fig15_speed: {type: number, exclusiveMinimum: 0, default: 1.0}
+      fig15_start_target:
+        type: number
+        exclusiveMinimum: 0
+        default: 1.21
+        description: >
+          m/s, the target of Fig 15-17's runs while the reference gait walks (the published Fig 15
+          script's 1.21; the generated gaits' protocol has 1.251, gait_protocol.start_target)
+      fig15_work_factor:
+        type: number
+        minimum: 0
+        default: 1.0
+        description: >
+          weight of the shortening work in Fig 15's energy per muscle (the published script's
+          per-muscle energy has none: 1; the cost and every CoT keep objective.md's 1.25)
       fig15_distance: {type: number, exclusiveMinimum: 0, default: 30.0}
       snapshot_every: {type: number, exclusiveMinimum: 0, default: 0.25}
       video: {type: boolean, default: true}
@@ -241,7 +271,21 @@ $defs:
         type: number
         exclusiveMinimum: 0
         default: 0.05
-        description: leave out of the CoT fits the gaits whose speed misses the target by more (m/s)
+        description: >
+          m/s; Fig 14 the paper's text's way (fig14_circuits_text.csv) leaves out of the CoT fits
+          the gaits whose speed misses the target by more. No other fit does: the published Fig 10
+          and 12 scripts fit every gait (protocol.md §4)
+      fig14_script:
+        type: [object, "null"]
+        additionalProperties: false
+        default: null
+        description: >
+          Fig 14 the published script's way where it is known (the paper's own normal-1
+          modulators: every variant without its 1.6 m/s gait, integrated over 0.7-1.6 m/s);
+          null: the one rule of Figs 10, 12, 14 and 18 (reflexlib.analysis.POINT_RULE)
+        properties:
+          left_out: {type: array, items: {$ref: "#/$defs/gait_speed"}, description: "targets left out of every fit"}
+          range: {type: array, items: {$ref: "#/$defs/gait_speed"}, minItems: 2, maxItems: 2, description: "[v_min, v_max] of ∫CoT"}
       substitution:
         type: boolean
         default: true

@@ -1,4 +1,4 @@
-"""Rule figure_traces: the traced runs that notebooks 03 and 05 plot (reflexlib.figure_runs)."""
+"""Rule figure_traces: one dataset's traced runs that notebooks 03 and 05 read (reflexlib.figure_runs)."""
 import time
 
 from reflexlib.figure_runs import figure_runs, write_runs

@@ -5,9 +5,10 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
-from reflexlib import claims
+from reflexlib import analysis, claims
 from reflexlib.provenance import manifest
 from reflexlib.study import condition
 
@@ -92,20 +93,36 @@ run = sm.config["run"]
 NORMAL = "normal" if "normal" in run else sm.config["figure_condition"]
 HAS_DATASETS = condition(sm.config, NORMAL).modulators is None
 TABLES = {p.stem: pd.read_csv(p) for p in sorted(T.glob("*.csv")) if p.name != "claims.csv"}
-verdicts = claims.verdicts(TABLES, claims.Context(NORMAL, HAS_DATASETS, sm.config["figure_condition"],
-                                                   claims.protocol_note(asdict(condition(sm.config, NORMAL).protocol))))
+CTX = claims.Context(NORMAL, HAS_DATASETS, sm.config["figure_condition"],
+                     claims.protocol_note(asdict(condition(sm.config, NORMAL).protocol)))
+verdicts = claims.verdicts(TABLES, CTX)
 verdicts.to_csv(sm.output.claims, index=False)
 counts = verdicts["verdict"].value_counts()
 s += ["## Verdicts\n",
       f"Each claim of the paper for the normal condition (here `{NORMAL}`"
       + ("" if HAS_DATASETS else ": the paper's own modulators of normal dataset 1, so n = 1 and no dataset")
       + "), the paper's number (`published_numbers.md`), ours (mean ± std over datasets, `np.std` "
-      "ddof = 0; n = datasets, 1 for the figure runs of the first dataset) and a verdict. The "
+      "ddof = 0; n = datasets, the figure runs of Figs 8, 9, 15 and 17 too: every dataset's "
+      "modulator runs them, the figures show the first's) and a verdict. The "
       "tolerances are named and justified in `reflexlib/claims.py`, fixed before our numbers; the "
       "table is also `tables/claims.csv`. "
       + ", ".join(f"{counts.get(v, 0)} {v}" for v in claims.VERDICTS if counts.get(v, 0)) + ".\n",
+      "Which gaits enter a ∫CoT fit (Figs 10, 12, 14, 18) is one recorded rule, the tables' and "
+      "`claims.csv`'s `rule` column (`reflexlib.analysis.POINT_RULE`; protocol.md §4): "
+      f"*{analysis.point_rule()}*. No gait is left out for missing its target (the published Fig 10 "
+      "and 12 scripts fit every gait); Fig 14 is given both ways, the script's (compared with the "
+      "published numbers) and the text's (gaits missing the target by more than 0.05 m/s left out "
+      "too). Beyond the paper, `loo`: whether the verdict survives leaving out any single target of "
+      "any dataset (every fit of that dataset refitted without it, on its range; no new "
+      "simulation).\n",
       md(verdicts.rename(columns={"figure": "fig"}),
-         cols=["fig", "claim", "paper", "ours", "n", "verdict", "why"]), ""]
+         cols=["fig", "claim", "paper", "ours", "n", "verdict", "why", "loo"]), ""]
+
+def fit_cols() -> list:
+    """The per-dataset columns of a ∫CoT table that record its rule's fits: range and targets left out."""
+    sets = [int(d) for d in (condition(sm.config, sm.config["figure_condition"]).seeds)]
+    return [c for d in sets for c in (f"v_min_dataset{d}", f"v_max_dataset{d}", f"dropped_dataset{d}")]
+
 
 ds = table("dataset_summary.csv")
 #: the dataset table's columns in the report: its samples, then its time
@@ -216,8 +233,7 @@ if gg is not None and not gg.empty:
                                    "speed", "cot"]))
 s += [fig("fig10_cot", "Fig 10"), "### Relative ∫CoT against A (Fig 10 right)\n",
       "Paper: ∫CoT falls as A grows, about −1% at A = 10⁶ (n = 3).\n",
-      md(table("fig10_relative_integrated_cot.csv"), cols=["variant", "mean", "std", "n", "v_min", "v_max",
-                                                             "unsteady_dataset1"])]
+      md(table("fig10_relative_integrated_cot.csv"), cols=["variant", "mean", "std", "n", *fit_cols()])]
 
 s += ["## Figs 11–12 — single-parameter substitution\n",
       "Paper: three parameters move ∫CoT by more than 0.5%: G_HFL, l_off_HAM and theta_ref.\n",
@@ -227,17 +243,28 @@ if rk is not None and (rk["n"] == 0).any():     # a parameter with no ∫CoT has
     s.append(f"{int((rk['n'] == 0).sum())} of {len(rk)} parameters have n = 0 (no ∫CoT: too few steady "
              "gaits) and are not ranked.\n")
     rk = rk[rk["n"] > 0]
-s.append(md(rk.head(10) if rk is not None else None, cols=["param", "rank", "mean", "std", "n", "circuit"]))
+s.append(md(rk.head(10) if rk is not None else None, cols=["param", "rank", "mean", "std", "n", "circuit",
+                                                          *[c for c in fit_cols() if c.startswith("v_")]]))
 
 s += ["## Fig 14 — reflex circuits\n",
       "Paper: substituting circuits 1 and 2 together does as well as all 56 parameters.\n",
-      fig("fig14_circuits", "Fig 14"), md(table("fig14_circuits.csv"), cols=["label", "mean", "std", "n", "v_min",
-                                                                               "v_max", "excluded_dataset1"])]
+      fig("fig14_circuits", "Fig 14"),
+      "The script's way (`tables/fig14_circuits.csv`; compared with the published numbers):\n",
+      md(table("fig14_circuits.csv"), cols=["label", "mean", "std", "n", *fit_cols()]),
+      "The text's way (`tables/fig14_circuits_text.csv`: gaits missing their target by more than "
+      "0.05 m/s left out too, with their baseline's):\n",
+      md(table("fig14_circuits_text.csv"), cols=["label", "mean", "std", "n", *fit_cols()])]
 
 s += ["## Figs 15–17 — muscle energy, activation, HFL in swing\n",
       "Paper: with circuits 1&2 substituted the HFL spends less energy, and its swing-phase "
-      "stimulation drops.\n", fig("fig15_muscle_energy", "Fig 15"), md(table("fig15_muscle_energy.csv")),
-      fig("fig16_activation", "Fig 16"), fig("fig17_hfl_swing", "Fig 17")]
+      "stimulation drops.\n", fig("fig15_muscle_energy", "Fig 15"),
+      "Per dataset (the figure: the first dataset's), as the published script measured it: the "
+      "run starts at target `figures.fig15_start_target`, the shortening work weighed by "
+      "`figures.fig15_work_factor` (`work_factor`, `start_target` columns):\n",
+      md(table("fig15_muscle_energy.csv"), cols=["dataset", "muscle", "A1", "circuits12", "Amax",
+                                                 "circuits12_minus_A1", "Amax_minus_A1", "work_factor",
+                                                 "start_target"]),
+      fig("fig16_activation", "Fig 16"), fig("fig17_hfl_swing", "Fig 17"), md(table("fig17_hfl_swing.csv"))]
 
 s += ["## Fig 7–9 — the gait, against humans, and speed control\n",
       "Paper: R > 0.94 for hip and knee, near 0 for the ankle, GRF R positive; speed control tracks "
@@ -249,6 +276,104 @@ s += ["## Fig 18 — robustness\n",
       "Paper: under a shorter body, doubled delays and other cost weights, circuits 1&2 again do "
       "about as well as all 56.\n", fig("fig18_robustness", "Fig 18"),
       md(table("fig18_robustness.csv"), cols=["condition", "key", "mean", "std", "n", "v_min", "v_max", "steady_gaits"])]
+
+def loo_lines() -> list:
+    """Beyond the paper: each ∫CoT claim's verdict with each single target of each dataset left out."""
+    out = []
+    for c in claims.CLAIMS:
+        loo = claims.leave_one_out_verdicts(c, TABLES, CTX)
+        if loo is None:
+            continue
+        v = verdicts.set_index("key").loc[c.key, "verdict"]
+        moved = loo[loo["verdict"] != v]
+        out.append(f"- {c.figure}, {c.claim}: **{v}**; " + (
+            f"every one of the {len(loo)} omissions keeps it" if not len(moved) else
+            f"{len(moved)} of {len(loo)} omissions move it: " + "; ".join(
+                f"without {r.omit_target:g} m/s of dataset {r.omit_dataset}: {r.verdict} ({r.ours})"
+                for r in moved.itertuples())))
+    return out
+
+
+lines = loo_lines()
+if lines:
+    s += ["## Beyond the paper — does a verdict rest on one gait? (leave one target out)\n",
+          "Each ∫CoT table made again without one target of one dataset (every fit of that dataset "
+          "refitted without it, each on the range it had; no new simulation: `tables/loo_*.csv`), and "
+          "the claim judged on it:\n", *lines, ""]
+
+
+def chain_facts(bt) -> list:
+    """Measured lines on the chains' samples: per dataset the largest rise of the CoT median from
+    one down target to the next slower one, how far the up chain's speed median still moves over
+    its last four targets (beside the published chain's of the same number) and its fastest sample."""
+    rows = []
+    for k, g in bt.groupby("dataset"):
+        down = g[g["chain"] == "down"].sort_values("target", ascending=False)
+        rise = down["cot_median"].diff()
+        i = rise.idxmax()
+        up = g[g["chain"] == "up"].sort_values("target").tail(4)
+        gain = float(up["speed_median"].iloc[-1] - up["speed_median"].iloc[0])
+        pub = (float(up["published_speed_median"].iloc[-1] - up["published_speed_median"].iloc[0])
+               if "published_speed_median" in up and up["published_speed_median"].notna().all() else np.nan)
+        rows.append(f"dataset {k}: CoT median rises most from down {down.loc[down.index[down.index.get_loc(i) - 1], 'target']:g} "
+                    f"to {down.loc[i, 'target']:g} m/s, by {rise[i]:+.3f} ({down.loc[down.index[down.index.get_loc(i) - 1], 'cot_median']:.3f} → "
+                    f"{down.loc[i, 'cot_median']:.3f}); the up chain's speed median moves {gain:+.3f} m/s over its "
+                    f"targets {up['target'].iloc[0]:g}–{up['target'].iloc[-1]:g}"
+                    + (f" (the published chain of the same number: {pub:+.3f})" if np.isfinite(pub) else "")
+                    + f"; its fastest sample {g['speed_max'].max():.3f} m/s")
+    return ["Measured on the samples (`tables/samples_by_target.csv`):\n", *[f"- {r}" for r in rows]]
+
+
+def swap_lines() -> list:
+    """Beyond the paper: which chain makes the chain_swaps dataset's modulator fall (rule chain_swaps)."""
+    g, bt, bs = table("chain_swaps.csv"), table("samples_by_target.csv"), table("samples_by_speed.csv")
+    if g is None or bt is None:
+        return []
+    d = int(g["dataset"].iloc[0])
+    own = g["combo"].iloc[0]
+    piv = g.pivot_table(index="target", columns="combo", values="steady", aggfunc="first").astype(bool)
+    piv = piv[list(pd.unique(g["combo"]))]
+    speeds = g.pivot_table(index="target", columns="combo", values="speed", aggfunc="first")[piv.columns]
+    cell = piv.map(lambda b: "walks" if b else "falls") + speeds.map(lambda v: f" {v:.3f}" if pd.notna(v) else "")
+    falls = list(piv.index[~piv[own]])
+    up_own, down_own = own.split(" + ")
+    verdict = []
+    for t in falls:
+        new_down = [c for c in piv.columns if c.startswith(up_own) and c != own and piv.loc[t, c]]
+        new_up = [c for c in piv.columns if c.endswith(down_own) and c != own and piv.loc[t, c]]
+        verdict.append(f"{t:g} m/s walks again with another down chain in {len(new_down)} of "
+                       f"{sum(c.startswith(up_own) and c != own for c in piv.columns)} refits, with another "
+                       f"up chain in {len(new_up)} of {sum(c.endswith(down_own) and c != own for c in piv.columns)}")
+    steady = {c: f"{int(piv[c].sum())}/{len(piv)}" for c in piv.columns}
+    mine = bt[bt["dataset"] == d]
+    others = bt[bt["dataset"] != d].groupby(["chain", "target"])[["cot_median", "speed_median", "n"]].mean()
+    cmp = mine.set_index(["chain", "target"])[["n", "speed_median", "cot_median", "spread", "jump"]
+                                              + [c for c in ("published_n", "published_speed_median") if c in mine]]
+    cmp = cmp.join(others.add_prefix("others_")).reset_index()
+    facts = chain_facts(bt)
+    out = [f"The A = 1 modulator of dataset {d} ({own}) refitted from other chains (`tables/chain_swaps.csv`; "
+           "the same fit and gait protocol, no new search). Steady gaits per refit: "
+           + ", ".join(f"{c} {v}" for c, v in steady.items()) + ". Where its own falls: "
+           + ("; ".join(verdict) if verdict else "nowhere") + ".\n",
+           md(cell.reset_index()), *facts, "",
+           f"Its samples per chain target beside the other datasets' means (`others_*`) and the "
+           f"published chains' logs of the same dataset number (`published_*`; `tables/samples_by_target.csv`: "
+           f"`spread` = median std of the 56 parameters, `jump` = RMS move of their mean from the "
+           f"previous target, both as fractions of the search box):\n", md(cmp)]
+    if bs is not None:
+        out += ["Samples per 0.05 m/s speed bin, per dataset (`tables/samples_by_speed.csv`; `sources`: the "
+                "chain targets holding at least 10% of the bin):\n",
+                md(pd.concat({f"{v} d{k}": bs[bs["dataset"] == k].set_index("v_lo")[v]
+                              for v in ("n", "cot_median") for k in sorted(bs["dataset"].unique())},
+                             axis=1).reset_index()),
+                md(bs[bs["dataset"] == d], cols=["v_lo", "v_hi", "n", "targets", "sources", "cot_median", "spread"])]
+    return out
+
+
+lines = swap_lines()
+if lines:
+    s += [f"## Beyond the paper — why dataset {int(table('chain_swaps.csv')['dataset'].iloc[0])}'s "
+          "modulator walks worst\n", *lines, ""]
 
 hl_path = T / "transitions_headline.csv"
 hl = (pd.read_csv(hl_path, dtype={"fastest_rate": str, "fastest_rate_all_slower": str})
