@@ -421,6 +421,19 @@ def _range_why(t) -> str | None:
             f"{CORE_RANGE[0]:g}–{CORE_RANGE[1]:g}): the size of a change depends on the range")
 
 
+def _covering(row: pd.Series, prefix: str) -> np.ndarray:
+    """The row's per-dataset values, NaN where that dataset's fit range (``v_min_dataset{d}``,
+    ``v_max_dataset{d}``) does not cover CORE_RANGE: a size over a narrower range is not the
+    paper's (Fig 12, where a substituted parameter's gaits fall at some targets)."""
+    v = _per_dataset(row, prefix)
+    sets = [c[len(prefix):] for c in row.index if c.startswith(prefix)]
+    if not all(f"v_min_dataset{d}" in row.index for d in sets):
+        return v
+    lo = np.array([float(row[f"v_min_dataset{d}"]) for d in sets])
+    hi = np.array([float(row[f"v_max_dataset{d}"]) for d in sets])
+    return np.where((lo <= CORE_RANGE[0] + 1e-9) & (hi >= CORE_RANGE[1] - 1e-9), v, np.nan)
+
+
 def _figure_table(tables, ctx, name):
     if ctx.figure_condition != ctx.condition:
         return None, ("—", 0, NOT_TESTABLE, f"the figures were drawn for {ctx.figure_condition}")
@@ -481,10 +494,12 @@ def check_top_parameters(tables, ctx):
     t, out = _figure_table(tables, ctx, "fig12_substitution_ranking")
     if t is None:
         return out
-    stats = {r["param"]: mean_std(_per_dataset(r, "delta_dataset")) for _, r in t.iterrows()}
-    stats = {p: s for p, s in stats.items() if s[2] > 0}
+    values = {r["param"]: _covering(r, "delta_dataset") for _, r in t.iterrows()}
+    narrow = sum(int(np.isfinite(_per_dataset(r, "delta_dataset")).sum() - np.isfinite(values[r["param"]]).sum())
+                 for _, r in t.iterrows())
+    stats = {p: s for p, s in ((p, mean_std(v)) for p, v in values.items()) if s[2] > 0}
     if not stats:
-        return "—", 0, NOT_TESTABLE, "n = 0: no Δ|∫CoT| for any parameter"
+        return "—", 0, NOT_TESTABLE, (_range_why(t) if narrow else "n = 0: no Δ|∫CoT| for any parameter")
     order = sorted(stats, key=lambda p: -stats[p][0])
     above = [p for p in order if stats[p][0] > DELTA_THRESHOLD]
     show = (above if above else order)[:5]
@@ -492,15 +507,17 @@ def check_top_parameters(tables, ctx):
     ours = (("above 0.5%: " if above else "none above 0.5%; top: ")
             + ", ".join(f"{p} {100 * stats[p][0]:.2f}%" for p in show) + (f" and {more} more" if more > 0 else ""))
     n = max(s[2] for s in stats.values())
-    why = _range_why(t)
+    why = None if any(c.startswith("v_min_dataset") for c in t.columns) else _range_why(t)
     if why:
         return ours, n, NOT_TESTABLE, why
     hit = [p for p in PAPER_TOP if p in above]
+    left = (f"; {narrow} value(s) over a range narrower than {CORE_RANGE[0]:g}–{CORE_RANGE[1]:g} m/s "
+            "left out (the parameter's substituted gaits fall there)" if narrow else "")
     if set(above) == set(PAPER_TOP):
-        return ours, n, REPRODUCED, "exactly the paper's three exceed 0.5%"
+        return ours, n, REPRODUCED, f"exactly the paper's three exceed 0.5%{left}"
     if len(hit) >= 2:
-        return ours, n, PARTLY, f"{len(hit)} of the paper's three exceed 0.5%, with {len(above) - len(hit)} other(s)"
-    return ours, n, NOT_REPRODUCED, f"{len(hit)} of the paper's three exceed 0.5%"
+        return ours, n, PARTLY, f"{len(hit)} of the paper's three exceed 0.5%, with {len(above) - len(hit)} other(s){left}"
+    return ours, n, NOT_REPRODUCED, f"{len(hit)} of the paper's three exceed 0.5%{left}"
 
 
 def circuits_verdict(c12, all56, t) -> tuple:

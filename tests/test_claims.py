@@ -282,3 +282,16 @@ def test_leave_one_target_out_says_which_omission_moves_a_verdict():
     assert v.loc["samples", "loo"] == "—"                        # no ∫CoT table
     one = claims.leave_one_out_verdicts(claims.CLAIMS[[c.key for c in claims.CLAIMS].index("circuits")], t, Context())
     assert list(one.columns) == ["omit_dataset", "omit_target", "ours", "verdict"] and len(one) == 6
+
+
+def test_a_parameter_whose_fits_miss_the_core_range_is_left_out_there():
+    """Fig 12 by the recorded rule: a substitution whose gaits fall at the slow targets of one
+    dataset has a narrower range there; that value is not the paper's size and is left out."""
+    t = paper_tables()
+    f12 = t["fig12_substitution_ranking"]
+    for d in (1, 2, 3):
+        f12[f"v_min_dataset{d}"], f12[f"v_max_dataset{d}"] = 0.7, 1.6
+    f12.loc[f12["param"] == "d_SP", ["delta_dataset2", "v_min_dataset2"]] = [0.05, 1.1]   # 5% over 1.1-1.6
+    v = by_key(verdicts(t))
+    assert v.loc["top_parameters", "verdict"] == REPRODUCED
+    assert "1 value(s) over a range narrower than 0.8–1.5 m/s left out" in v.loc["top_parameters", "why"]

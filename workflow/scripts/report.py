@@ -341,15 +341,22 @@ def swap_lines() -> list:
     for t in falls:
         new_down = [c for c in piv.columns if c.startswith(up_own) and c != own and piv.loc[t, c]]
         new_up = [c for c in piv.columns if c.endswith(down_own) and c != own and piv.loc[t, c]]
-        verdict.append(f"{t:g} m/s walks again with another down chain in {len(new_down)} of "
-                       f"{sum(c.startswith(up_own) and c != own for c in piv.columns)} refits, with another "
-                       f"up chain in {len(new_up)} of {sum(c.endswith(down_own) and c != own for c in piv.columns)}")
+        n_down = sum(c.startswith(up_own) and c != own for c in piv.columns)
+        n_up = sum(c.endswith(down_own) and c != own for c in piv.columns)
+        whose = ("its down chain's doing" if len(new_down) == n_down and len(new_up) < n_up else
+                 "its up chain's doing" if len(new_up) == n_up and len(new_down) < n_down else
+                 "neither chain's alone")
+        verdict.append(f"{t:g} m/s walks again with another down chain in {len(new_down)} of {n_down} refits, "
+                       f"with another up chain in {len(new_up)} of {n_up}: {whose} ({down_own if 'down' in whose else up_own})")
     steady = {c: f"{int(piv[c].sum())}/{len(piv)}" for c in piv.columns}
     mine = bt[bt["dataset"] == d]
     others = bt[bt["dataset"] != d].groupby(["chain", "target"])[["cot_median", "speed_median", "n"]].mean()
     cmp = mine.set_index(["chain", "target"])[["n", "speed_median", "cot_median", "spread", "jump"]
                                               + [c for c in ("published_n", "published_speed_median") if c in mine]]
     cmp = cmp.join(others.add_prefix("others_")).reset_index()
+    for c in ("n", "published_n", "others_n"):
+        if c in cmp:
+            cmp[c] = cmp[c].round().astype("Int64")
     facts = chain_facts(bt)
     out = [f"The A = 1 modulator of dataset {d} ({own}) refitted from other chains (`tables/chain_swaps.csv`; "
            "the same fit and gait protocol, no new search). Steady gaits per refit: "
@@ -363,7 +370,7 @@ def swap_lines() -> list:
     if bs is not None:
         out += ["Samples per 0.05 m/s speed bin, per dataset (`tables/samples_by_speed.csv`; `sources`: the "
                 "chain targets holding at least 10% of the bin):\n",
-                md(pd.concat({f"{v} d{k}": bs[bs["dataset"] == k].set_index("v_lo")[v]
+                md(pd.concat({f"{v} d{k}": bs[bs["dataset"] == k].set_index("v_lo")[v].astype("Int64" if v == "n" else float)
                               for v in ("n", "cot_median") for k in sorted(bs["dataset"].unique())},
                              axis=1).reset_index()),
                 md(bs[bs["dataset"] == d], cols=["v_lo", "v_hi", "n", "targets", "sources", "cot_median", "spread"])]
