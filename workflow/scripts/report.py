@@ -361,7 +361,9 @@ def swap_lines() -> list:
     out = [f"The A = 1 modulator of dataset {d} ({own}) refitted from other chains (`tables/chain_swaps.csv`; "
            "the same fit and gait protocol, no new search). Steady gaits per refit: "
            + ", ".join(f"{c} {v}" for c, v in steady.items()) + ". Where its own falls: "
-           + ("; ".join(verdict) if verdict else "nowhere") + ".\n",
+           + ("; ".join(verdict) if verdict else "nowhere") + ". The fit, the gait protocol and the "
+           "search settings are the same for every dataset: a chain's samples are what its search "
+           "found, so a chain named here makes a weaker dataset, not a defect.\n",
            md(cell.reset_index()), *facts, "",
            f"Its samples per chain target beside the other datasets' means (`others_*`) and the "
            f"published chains' logs of the same dataset number (`published_*`; `tables/samples_by_target.csv`: "
