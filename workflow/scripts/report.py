@@ -18,8 +18,15 @@ T, F = R / "tables", R / "figures"
 
 
 def table(name):
+    """A table of the run; its lists of targets (``targets_*``, ``dropped_*``: space-separated) as text."""
     p = T / name
-    return pd.read_csv(p) if p.exists() else None
+    if not p.exists():
+        return None
+    t = pd.read_csv(p)
+    for c in t.columns:
+        if c.startswith(("targets_dataset", "dropped_dataset")):
+            t[c] = t[c].map(lambda x: "" if pd.isna(x) else f"{x:g}" if isinstance(x, float) else str(x))
+    return t
 
 
 def fmt(x, nd=3):
