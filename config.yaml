@@ -47,6 +47,8 @@ conditions:
   double_delay:                # Fig 18b: every sensory delay doubled; A up to 10^2 only
     setup: double_delay        # delays (8, 4, 2), start double_delay
     seeds: [1, 2]
+    sigma0: 0.045              # the published chains' smaller first step, estimated from their
+                               # logs (docs/sigma0_double_delay.md); 0.1 finds almost no walker
     A: [1, 10, 100]
     substitution: false
 
