@@ -26,8 +26,10 @@ first in ``chain.log``, or, for the runs of a chain folder from before that line
 folder's record ``machines.json`` (:data:`MACHINES_JSON`), with its sources. A generation of
 unknown CPU counts in the wall and trials, not in the efficiency.
 
-Per chain target the walking fraction and speed median, beside the published ones (normal 1,
-:data:`reflexlib.claims.PAPER_PER_TARGET`) for the normal condition; per dataset and machine the
+Per chain target the walking fraction and speed median, beside the published chain's: the same
+condition, dataset number, direction and target in the published run's search logs
+(:func:`published_by_target`, the config's ``published_logs``), or, without them, normal 1's
+(:data:`reflexlib.claims.PAPER_PER_TARGET`) for the normal condition; per dataset and machine the
 efficiency's terms (``by_machine``).
 
 A chain that lost walking and was replaced by a chain of another seed (its record
@@ -48,7 +50,7 @@ from .claims import PAPER_PER_TARGET
 from .search import read_part
 
 __all__ = ["EFFICIENCY_JSON", "MACHINES_JSON", "PUBLISHED_CONDITION", "physics_floor_efficiency",
-           "read_measurements", "floors_by_cpu", "chain_runs", "load_dataset",
+           "read_measurements", "floors_by_cpu", "chain_runs", "load_dataset", "published_by_target",
            "load_convergence", "study_wall", "dataset_tables", "SUMMARY_COLUMNS", "WALL_TIME_COLUMNS",
            "BY_TARGET_COLUMNS", "BY_MACHINE_COLUMNS", "replaced_key", "replaced_table", "REPLACED_COLUMNS"]
 
@@ -257,13 +259,28 @@ def study_wall(convergence) -> dict:
     return _chain_seconds(convergence).max(axis=1).to_dict()
 
 
-def _published(cond: str, chain: str, target: float) -> tuple:
+def published_by_target(path) -> dict:
+    """``{(condition, dataset, chain, target): (walking fraction, speed median)}`` of every chain
+    target in the published run's search logs (``search_targets.csv``: one row per published
+    chain and target, docs/protocol.md §1); {} when ``path`` is None or missing."""
+    if path is None or not Path(path).exists():
+        return {}
+    logs = pd.read_csv(path)
+    return {(r.condition, int(r.dataset), r.chain, round(float(r.target), 3)):
+            (float(r.walking_fraction), float(r.speed_median)) for r in logs.itertuples()}
+
+
+def _published(published: dict | None, cond: str, dataset: int, chain: str, target: float) -> tuple:
+    t = round(float(target), 3)
+    if published:
+        return published.get((cond, int(dataset), chain, t), (np.nan, np.nan))
     if cond != PUBLISHED_CONDITION:
         return np.nan, np.nan
-    return PAPER_PER_TARGET.get((chain, round(float(target), 3)), (np.nan, np.nan))
+    return PAPER_PER_TARGET.get((chain, t), (np.nan, np.nan))
 
 
-def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None, cores=np.nan):
+def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None, cores=np.nan,
+                   published: dict | None = None):
     """``(summary, by_target, by_machine)`` of the datasets of the conditions ``run`` (see the
     module's docstring for the columns).
 
@@ -276,7 +293,9 @@ def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None
     dataset's walking fraction is over the trials of its finished targets. ``floors``: the bare
     control-step cost (s) per CPU (:func:`floors_by_cpu`; key ``""`` for generations of no
     recorded CPU, or for logs without a ``cpu`` column), ``cores`` the cores the study shared;
-    without them ``c_step_us`` and ``efficiency`` are NaN.
+    without them ``c_step_us`` and ``efficiency`` are NaN. ``published``: the published chains'
+    numbers per target (:func:`published_by_target`), set beside each target of the dataset with
+    the same condition and number; None: normal 1's beside every normal dataset.
 
     Per machine m (a CPU), the dataset's wall equivalent is its chains' share of the study's
     chain-seconds on m × the study's wall on m (:func:`study_wall`), and
@@ -307,7 +326,7 @@ def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None
                 n_w = int(mine.sum()) if is_known and mine is not None else (0 if is_known else np.nan)
                 done_trials += n_c if is_known else 0
                 finished += is_known
-                pub_w, pub_v = _published(c, d, t)
+                pub_w, pub_v = _published(published, c, s, d, t)
                 by_target.append(dict(
                     condition=c, dataset=s, chain=d, target=t, generations=len(g), n_trials=n_t,
                     n_walking=n_w, walking_fraction=n_w / n_c if n_c else np.nan,

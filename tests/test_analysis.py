@@ -548,6 +548,30 @@ def test_efficiency_per_machine_with_its_own_floor(study):
     assert len(conv) == 5
 
 
+def test_walking_by_target_beside_the_published_chain_of_its_condition(study, tmp_path):
+    """With the published search logs each dataset's target sits beside the published chain of
+    the same condition, number and direction (other cost too, which has no constants here)."""
+    from reflexlib import datasets as dsm
+    root, conds = study
+    logs = tmp_path / "search_targets.csv"
+    pd.DataFrame([("normal", 1, "up", 1.3, 0.5, 1.2), ("normal", 2, "up", 1.3, 0.25, 1.25),
+                  ("other_cost", 1, "up", 1.3, 0.4025, 1.2366)],
+                 columns=["condition", "dataset", "chain", "target", "walking_fraction",
+                          "speed_median"]).to_csv(logs, index=False)
+    published = dsm.published_by_target(logs)
+    assert published["other_cost", 1, "up", 1.3] == (0.4025, 1.2366)
+    assert dsm.published_by_target(tmp_path / "absent.csv") == {} == dsm.published_by_target(None)
+    data = {(c, s): dsm.load_dataset(root, c, s) for c in conds for s in conds[c].seeds}
+    conv = {(c, s, d): g for c in conds for s in conds[c].seeds for d in ("up", "down")
+            if (g := dsm.load_convergence(root, c, s, d)) is not None}
+    w = dsm.dataset_tables(conds, list(conds), data, conv, published=published)[1]
+    w = w.set_index(["condition", "dataset", "chain", "target"])
+    assert w.loc[("normal", 1, "up", 1.3), "published_walking_fraction"] == 0.5
+    assert w.loc[("normal", 2, "up", 1.3), "published_walking_fraction"] == 0.25
+    assert w.loc[("other_cost", 1, "up", 1.3), "published_speed_median"] == 1.2366
+    assert pd.isna(w.loc[("normal", 1, "down", 1.2), "published_walking_fraction"])  # not in the logs
+
+
 def test_walking_by_target_beside_the_published_normal_1(study):
     from reflexlib.claims import PAPER_PER_TARGET
     root, conds = study
