@@ -22,7 +22,7 @@ run: [normal, short_body, double_delay, other_cost]
 figure_condition: normal
 
 conditions:
-  normal:                      # protocol.md §1–§4: 3 datasets
+  normal:                      # docs/protocol.md §1–§4: 3 datasets
     setup: normal              # body, start vector, delays, cost: a preset of reflexlib.trial.PRESETS
     seeds: [1, 2, 3]
     chains: {up: [1.3, 2.0], down: [1.2, 0.4], step: 0.1}
@@ -62,7 +62,7 @@ conditions:
       "1": ../shared/data/published/modulator_normal1_A1.csv
       "1000000": ../shared/data/published/modulator_normal1_A1e6.csv
 
-gait_protocol:                 # protocol.md §3
+gait_protocol:                 # docs/protocol.md §3
   start_target: 1.251
   ramp_step: 0.005
   ramp_every: 10

@@ -3,7 +3,7 @@
     pip install cmaes==0.8.2        # CyberAgent's cmaes, the published run's engine (not a dependency)
     python benchmarks/engine_carry_over.py [--generations 300] [--seeds 3] [--noise 1.0]
 
-At a target change the chain keeps the mean and covariance C and resets σ to σ0 (protocol.md §1),
+At a target change the chain keeps the mean and covariance C and resets σ to σ0 (docs/protocol.md §1),
 so the first generations of a target sample with spread σ0·C^½: how wide depends on the scale C
 has at the end of the last target, which each engine splits from σ in its own way. This runs
 pycma with the chain's settings (:func:`reflexlib.search.cma_strategy`: λ = 20, μ = 10, σ0, the

@@ -6,7 +6,7 @@
 Copies the chain folder ``results/normal/chains/CHAIN`` as it was at COMMIT (a checkpoint in the
 chain's last target before the change) into a scratch folder and runs it to the end of that
 target, checking that the replayed generations' best f equal the committed convergence log's bit
-for bit. Then, from the search the chain carries over to the next target (protocol.md §1: mean
+for bit. Then, from the search the chain carries over to the next target (docs/protocol.md §1: mean
 and covariance kept, σ reset to σ0, :func:`reflexlib.search.carry_over`), it counts walkers of:
 
 * the carried mean at the old and the new target (10 noise seeds each);

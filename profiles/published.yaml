@@ -9,7 +9,7 @@ figure_condition: published
 # × 8 rates × 4 strategies × 5 start phases = 960 runs.
 transitions:
   A: [1]
-# Fig 14 as the published script computed normal 1 (protocol.md §4): every variant fitted without
+# Fig 14 as the published script computed normal 1 (docs/protocol.md §4): every variant fitted without
 # its 1.6 m/s gait, integrated over 0.7-1.6 m/s; the text's way is beside it (fig14_circuits_text.csv).
 conditions:
   published:

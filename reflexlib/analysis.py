@@ -1,18 +1,18 @@
 """The numbers behind the figures: CoT curves, ∫CoT, substitution rankings, gait cycles, human data.
 
-Pure functions over plain tables; no simulation here (protocol.md §3–§4). Gait results are tables
+Pure functions over plain tables; no simulation here (docs/protocol.md §3–§4). Gait results are tables
 with columns ``target, steady, speed, cot`` (one row per generated gait) plus key columns such as
 ``A``, ``param`` or ``dataset``. Per-step traces are DataFrames with the columns of
 :data:`reflexlib.trace.TRACE_COLUMNS` (``time``, ``x``, ``stance_r``, ``hip_r``, ``grf_z_r``,
 ``u_HFL_r``, ``power_HFL_r``, ...).
 
-Conventions (the published scripts', published_numbers.md, unless said otherwise):
+Conventions (the published scripts', docs/published_numbers.md, unless said otherwise):
 
 * ∫CoT = Σ CoT(v_j)·Δv with v_j = ``np.linspace(v_min, v_max, n)`` (both ends included) and
-  Δv = (v_max − v_min)/n, n = 200 (:func:`integrated_cot`, protocol.md §4).
+  Δv = (v_max − v_min)/n, n = 200 (:func:`integrated_cot`, docs/protocol.md §4).
 * A relative ∫CoT (Figs 10, 14, 18) is the ratio of the integrals, ∫CoT_A / ∫CoT_1 per dataset.
   (The paper's Fig 10 *bars* are instead the mean of point-wise curve ratios, CoT_A(v)/CoT_1(v)
-  over the grid: published_numbers.md gives both; we report the ratio of integrals.)
+  over the grid: docs/published_numbers.md gives both; we report the ratio of integrals.)
 * mean ± std over datasets uses ``np.std`` (``ddof=0``) as the published scripts do (n = 2–3;
   the std is NaN for a single dataset);
   mean ± std over gait cycles uses ``ddof=0`` too (a description of the cycles seen). Both are
@@ -41,7 +41,7 @@ __all__ = [
 ]
 
 
-# ---- CoT curves and ∫CoT (protocol.md §4) -------------------------------------------------------
+# ---- CoT curves and ∫CoT (docs/protocol.md §4) -------------------------------------------------------
 @dataclass(frozen=True)
 class CotCurve:
     """CoT(v) = quadratic in measured speed v (``coef`` in np.polyfit order: v², v, 1).
@@ -60,7 +60,7 @@ class CotCurve:
 
 
 def cot_curve(points: pd.DataFrame, *, max_miss: float | None = None) -> CotCurve:
-    """Quadratic fit of CoT over measured speed through the steady gaits (protocol.md §4 ∫CoT).
+    """Quadratic fit of CoT over measured speed through the steady gaits (docs/protocol.md §4 ∫CoT).
 
     With ``max_miss`` (Fig 14: 0.05 m/s) steady gaits with |speed − target| > max_miss are left
     out too and their targets recorded in ``excluded``. Raises ValueError with < 3 usable gaits.
@@ -82,7 +82,7 @@ def cot_curve(points: pd.DataFrame, *, max_miss: float | None = None) -> CotCurv
 def integrated_cot(curve, v_min: float, v_max: float, n: int = 200) -> float:
     """∫CoT = Σ_{j=0}^{n−1} CoT(v_j)·Δv, Δv = (v_max − v_min)/n, v_j = linspace(v_min, v_max, n).
 
-    The paper's 200-point Riemann sum as its scripts compute it (protocol.md §4): n points with
+    The paper's 200-point Riemann sum as its scripts compute it (docs/protocol.md §4): n points with
     both ends included, weighted by (v_max − v_min)/n: the trapezoid rule on that grid plus the
     ends' missing half weights, times (n − 1)/n.
     """
@@ -132,7 +132,7 @@ def _summary(values: pd.DataFrame, ddof: int) -> pd.DataFrame:
 def relative_integrated_cot(table: pd.DataFrame, *, baseline, v_range=None, key: str = "A",
                             dataset: str = "dataset", max_miss: float | None = None,
                             n: int = 200, ddof: int = 0) -> pd.DataFrame:
-    """Relative ∫CoT per key (Figs 10, 14, 18; protocol.md §4): ∫CoT_key / ∫CoT_baseline, the
+    """Relative ∫CoT per key (Figs 10, 14, 18; docs/protocol.md §4): ∫CoT_key / ∫CoT_baseline, the
     ratio of the integrals (not the paper's bar convention, the mean of point-wise ratios).
 
     For each dataset a curve per key is fitted (:func:`cot_curve`, ``max_miss``), integrated on the
@@ -387,7 +387,7 @@ _GROUPS = ("very slow", "slow", "free", "fast", "very fast")   # columns C:E, F:
 
 
 def read_human_gait(path) -> pd.DataFrame:
-    """Human gait curves of Schwartz et al. 2008 as a tidy table (Fig 8, protocol.md §4).
+    """Human gait curves of Schwartz et al. 2008 as a tidy table (Fig 8, docs/protocol.md §4).
 
     Columns ``variable`` (keys of :data:`HUMAN_VARIABLES`), ``group`` (very slow … very fast),
     ``pct`` (0..100 %), ``lo``, ``mean``, ``hi`` (mean ∓ 1 s.d.; lo = min and hi = max of the two
@@ -460,7 +460,7 @@ def model_to_clinical_angles(hip=None, knee=None, ankle=None) -> dict:
 # ---- which gaits enter a fit, and the ∫CoT tables of notebooks 04, 05 and 06 ---------------------
 #: The grid the ends of a ∫CoT range lie on (m/s): the published ranges 0.7–1.6, 0.8–1.6 and
 #: 0.8–1.5 of the targets 0.75–1.6, 0.8–1.6 and 0.8–1.5 (the paper's "0.7" is the speed measured
-#: at the target 0.75, protocol.md §3).
+#: at the target 0.75, docs/protocol.md §3).
 RANGE_GRID = 0.1
 #: The recorded rule of :func:`paired_integrals`, as the tables' ``rule`` column states it.
 POINT_RULE = ("paired: per dataset, a variant and its baseline are fitted on the same targets, those "
@@ -512,7 +512,7 @@ def _fit_integral(g, targets, v_range, n) -> float:
 
 def paired_integrals(table: pd.DataFrame, *, key: str, baseline, cot_range, dataset: str = "dataset",
                      max_miss: float | None = None, left_out=(), ranges=None, n: int = 200) -> pd.DataFrame:
-    """The ∫CoT of every variant and of its baseline by one rule (protocol.md §4, "Which points
+    """The ∫CoT of every variant and of its baseline by one rule (docs/protocol.md §4, "Which points
     enter a fit"; :data:`POINT_RULE`), per dataset: the variant and the baseline are fitted on the
     same targets, those where both walk steadily (and, with ``max_miss``, within max_miss m/s of
     the target: the rule of the paper's text for Fig 14), and integrated on one range, the span of

@@ -5,8 +5,8 @@ from the run's tables (pandas DataFrames keyed by file stem, e.g. ``"fig14_circu
 table is None) to ``(ours, n, verdict, why)``. :func:`verdicts` returns one row per claim, which
 the report renders and writes to ``tables/claims.csv``.
 
-The paper's numbers are those of ``published_numbers.md`` (recomputed from the authors' released
-data) and ``protocol.md``; ours are mean ± std over datasets with ``np.std`` (ddof = 0, as the
+The paper's numbers are those of ``docs/published_numbers.md`` (recomputed from the authors' released
+data) and ``docs/protocol.md``; ours are mean ± std over datasets with ``np.std`` (ddof = 0, as the
 published scripts), computed here from the tables' per-dataset columns (``rel_dataset{d}``,
 ``delta_dataset{d}``), not from their summary columns.
 
@@ -36,13 +36,13 @@ VERDICTS = (REPRODUCED, PARTLY, NOT_REPRODUCED, NOT_TESTABLE, NOT_APPLICABLE)
 
 # ---------------------------------------------------------------- the paper's numbers
 PAPER_TRIALS = 17 * 300 * 20
-"""Trials of one published dataset (protocol.md §1: 17 targets × 300 generations × λ = 20)."""
+"""Trials of one published dataset (docs/protocol.md §1: 17 targets × 300 generations × λ = 20)."""
 PAPER_GENERATIONS = 300
 PAPER_SAMPLES = (51_053, 49_171, 52_822)
 PAPER_SPEED_MIN = (0.565, 0.580, 0.563)
 PAPER_SPEED_MAX = (1.691, 1.634, 1.615)
 PAPER_FIRST_TARGET = {"up": (1.3, (0.393, 0.429, 0.407)), "down": (1.2, (0.426, 0.373))}
-"""Walking fraction of each chain's first target in the published logs (protocol.md §1)."""
+"""Walking fraction of each chain's first target in the published logs (docs/protocol.md §1)."""
 PAPER_PER_TARGET = {
     ("down", 1.2): (0.426, 1.188), ("down", 1.1): (0.411, 1.099), ("down", 1.0): (0.437, 0.988),
     ("down", 0.9): (0.386, 0.923), ("down", 0.8): (0.383, 0.888), ("down", 0.7): (0.365, 0.808),
@@ -52,7 +52,7 @@ PAPER_PER_TARGET = {
     ("up", 1.9): (0.577, 1.548), ("up", 2.0): (0.472, 1.602),
 }
 """Normal dataset 1, per chain target: (walking fraction, speed median of its walking samples),
-from the published logs (published_numbers.md, "Normal 1 per target"; up 2.0 ran 272 generations)."""
+from the published logs (docs/published_numbers.md, "Normal 1 per target"; up 2.0 ran 272 generations)."""
 PAPER_TARGETS = (0.75, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6)
 PAPER_COT = (0.44, 0.57)
 PAPER_REL_A = {10.0: (0.99685, 0.00180), 100.0: (0.99493, 0.00162), 1e4: (0.99283, 0.00243),
@@ -71,7 +71,7 @@ PAPER_TRACKING = {"a": (0.034, 0.25), "b": (0.028, 0.275)}
 PAPER_FIG8_SPEEDS = (0.9, 1.25, 1.6)
 PAPER_PROTOCOL = dict(start_target=1.251, ramp_step=0.005, ramp_every=10, switch_x=5.0,
                       measure_from=20.0, measure_to=50.0, max_steps=100_000)
-"""The generated-gait protocol of protocol.md §3 (the retry's count and seed aside)."""
+"""The generated-gait protocol of docs/protocol.md §3 (the retry's count and seed aside)."""
 
 # ---------------------------------------------------------------- tolerances
 SAMPLES_TOL = 0.10
@@ -103,7 +103,7 @@ that overlaps it is *partly*."""
 FALL_TOL = 0.001
 """∫CoT falling with A: each A's mean relative ∫CoT at most 0.001 above the previous A's (the
 paper's successive means fall by 0.0018–0.0032; smaller rises are within the gait protocol's
-last-digit sensitivity, protocol.md §3)."""
+last-digit sensitivity, docs/protocol.md §3)."""
 REL_TOL = 0.005
 """Relative ∫CoT at the largest A: within 0.005 of the paper's mean (about 2 of its std; its three
 datasets lie within 0.004 of it). Lower than 1 but farther is *partly*."""
@@ -119,7 +119,7 @@ largest gap it accepted up."""
 DROP_TOL = 0.01
 """Figs 15 and 17: a muscle's energy (or the HFL's swing stimulation) drops when it is at least
 1% lower than with A = 1; shifting a gait's measurement window changes its numbers in the 4th
-digit (protocol.md §3), so 1% is well above that."""
+digit (docs/protocol.md §3), so 1% is well above that."""
 R_HIGH, R_PARTLY, R_NEAR_ZERO, R_NEAR_ZERO_PARTLY = 0.94, 0.8, 0.3, 0.5
 """Fig 8: hip and knee R > 0.94 at every speed (the paper's words), > 0.8 *partly*; the ankle
 "near 0" taken as |R| ≤ 0.3 (a weak correlation, against hip and knee's > 0.94), ≤ 0.5 *partly*."""
@@ -563,7 +563,7 @@ def check_robustness(cond):
 
 
 # ---------------------------------------------------------------- Figs 8, 9 and 15-17
-# The figures draw the first dataset's runs (protocol.md §4); the tables hold every dataset's
+# The figures draw the first dataset's runs (docs/protocol.md §4); the tables hold every dataset's
 # (column ``dataset``; a table without it is one dataset's), so these verdicts rest on n = datasets.
 def _by_dataset(t):
     """{dataset: rows} of a figure-run table."""

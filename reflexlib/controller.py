@@ -1,4 +1,4 @@
-"""The reflex controller: phases and flags, SIMBICON, and the stance and swing laws (controller.md).
+"""The reflex controller: phases and flags, SIMBICON, and the stance and swing laws (docs/controller.md).
 
 Everything per leg is written once and applied to the right leg, then the left. The functions are
 compiled with numba and work on plain arrays:
@@ -70,7 +70,7 @@ del _leg, _shared
 #: Default delays in control steps (long, medium, short): 20, 10 and 5 ms.
 DELAYS = (4, 2, 1)
 
-KNEE_SCALE = (3.0 * np.pi / 4.0) / 2.36   # θ_k = KNEE_SCALE · q_knee + π  (controller.md)
+KNEE_SCALE = (3.0 * np.pi / 4.0) / 2.36   # θ_k = KNEE_SCALE · q_knee + π  (docs/controller.md)
 
 
 @njit(cache=True, inline="always")
@@ -86,7 +86,7 @@ def _pos(x):
 
 @njit(cache=True)
 def stance_law(p, hist, head, o, si, dl, dm, ds, out):
-    """Stance stimulation of one leg (controller.md "Stance law").
+    """Stance stimulation of one leg (docs/controller.md "Stance law").
 
     ``o`` is the offset of the leg's block in the observation, ``si`` its swing-initiation flag,
     ``out`` the leg's 8 stimulations in muscle order.
@@ -118,7 +118,7 @@ def stance_law(p, hist, head, o, si, dl, dm, ds, out):
 
 @njit(cache=True)
 def swing_law(p, hist, head, o, sp, theta_tar, dl, dm, ds, out):
-    """Swing stimulation of one leg (controller.md "Swing law").
+    """Swing stimulation of one leg (docs/controller.md "Swing law").
 
     ``sp`` is the leg's stance-preparation flag and ``theta_tar`` the SIMBICON target hip angle.
     The two HFL length terms are the paper's reflex circuits 1 (G_HFL, l_off_HFL) and 2
@@ -195,7 +195,7 @@ def stimulation(p, hist, head, touch, si, sp, sp_prev, theta_tar, dl, dm, ds, u)
 
 @njit(cache=True)
 def clip_stimulation(u):
-    """Clip to [0, 1] in place, NaN -> 0 (controller.md "Output")."""
+    """Clip to [0, 1] in place, NaN -> 0 (docs/controller.md "Output")."""
     for i in range(u.shape[0]):
         x = u[i]
         if not (x > 0.0):      # also catches NaN

@@ -1,6 +1,6 @@
 """The datasets' tables of notebook 01 (Fig 6, S1; issue 12, "Measured, not extrapolated").
 
-A dataset is the walking samples of the two CMA-ES chains of one seed (protocol.md §1); each
+A dataset is the walking samples of the two CMA-ES chains of one seed (docs/protocol.md §1); each
 chain's ``convergence.csv`` has one row per target and generation, with the control steps it
 simulated (``steps``) and its wall seconds (``seconds``). From these, per dataset
 (:func:`dataset_tables`):

@@ -1,4 +1,4 @@
-"""Metabolic energy and cost of transport (objective.md; Wang et al. 2012 after Umberger 2003).
+"""Metabolic energy and cost of transport (docs/objective.md; Wang et al. 2012 after Umberger 2003).
 
 Per muscle i: activation heat A, maintenance heat M (scaled by the length factor g), shortening
 work W, plus the basal rate B = 1.51 · M_body. The rate is summed once per control step:
@@ -76,7 +76,7 @@ def metabolic_rate(u, force, length, velocity, fmax, l0, mass, lam, body_mass, r
 
 @njit(cache=True)
 def cot(energy, distance, body_mass):
-    """CoT = E / (|x| · 9.8 · M_body) (objective.md), compiled (the loops of reflexlib.gait call
+    """CoT = E / (|x| · 9.8 · M_body) (docs/objective.md), compiled (the loops of reflexlib.gait call
     it too); inf for zero distance."""
     d = abs(distance)
     if d > 0:

@@ -12,7 +12,7 @@ first dataset's, as the protocol's Figs 8, 9 and 15-17; the tables judge every d
 * ``fig15_A1``, ``fig15_circuits12``, ``fig15_Amax``: the generated gaits at ``figures.fig15_speed``
   of the A = 1 modulator, of it with circuits 1 and 2 taken from the largest A, and of the
   largest A's (Figs 15-17), started at target ``figures.fig15_start_target`` (the published
-  script's 1.21 m/s, not the protocol's 1.251: protocol.md §3), their traces with each muscle's
+  script's 1.21 m/s, not the protocol's 1.251: docs/protocol.md §3), their traces with each muscle's
   shortening work (:func:`shortening_work`) so that Fig 15 can weigh it as the script did.
 """
 from __future__ import annotations
@@ -83,7 +83,7 @@ def figure_runs(cond, modulators: dict, figures: dict, *, progress=None) -> dict
 
 
 def shortening_work(modulator, gait: GaitResult, *, setup, protocol) -> pd.DataFrame:
-    """Each muscle's shortening work rate W_i = 1.25 F_i |min(v_i, 0)| (W; objective.md) at every
+    """Each muscle's shortening work rate W_i = 1.25 F_i |min(v_i, 0)| (W; docs/objective.md) at every
     row of a traced generated gait (``gait``, run with ``setup`` and ``protocol`` at its offset),
     as :data:`WORK_COLUMNS`: the gait is run again one control step at a time
     (:class:`reflexlib.view.LiveWalker`, the loop of ``gait.run_gait``) and each step's muscle

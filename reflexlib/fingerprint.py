@@ -3,7 +3,7 @@
 A chain's checkpoint and the gait cache hold results of hours of simulation; both must not be
 mixed with, or served to, code that computes something else. :func:`physics_fingerprint` runs a
 fixed short noise-free trial and a fixed short noisy trial of the setup's start mean under the
-setup (its body, delays, cost weights and noise; objective.md "One evaluation trial") and keeps
+setup (its body, delays, cost weights and noise; docs/objective.md "One evaluation trial") and keeps
 the exact bits (``float.hex``) of what they measured: any change of the model, the controller,
 the muscles, the energy, the cost, the noise draws or MuJoCo that shows in the first
 :data:`FINGERPRINT_STEPS` control steps changes it. It takes about 0.1 s (after numba's cache

@@ -1,11 +1,11 @@
-"""Generated gaits and speed control with a parameter modulator (protocol.md §3).
+"""Generated gaits and speed control with a parameter modulator (docs/protocol.md §3).
 
 A *generated gait* walks the reference gait until the pelvis passes x = 5 m, then moves the target
 from 1.251 m/s toward v_tar by 0.005 m/s every 10 control steps, re-evaluating all 56 parameters
 P(target) at each change, and measures speed and CoT over x = 20 … 50 m. A gait that falls is
 re-run with the whole window shifted by one offset r ~ U(−2, 2) m per run (ramp from x > 5 + r,
 measurement from 20 + r, steady at 50 + r), up to ``retries`` times, as the published results
-were produced (protocol.md §3 "Retry with a shifted window"); each draw is seeded from (the
+were produced (docs/protocol.md §3 "Retry with a shifted window"); each draw is seeded from (the
 protocol's seed, v_tar, attempt). Every number of the protocol is a field of :class:`GaitProtocol`. *Speed control* is the same machinery with a
 scheduled target (Fig 9). Both run without noise, in one compiled loop, and can return per-step
 traces as a DataFrame (columns :data:`reflexlib.trace.TRACE_COLUMNS`).
@@ -46,7 +46,7 @@ __all__ = ["GaitProtocol", "GaitResult", "generated_gait", "retry_offset", "spee
 
 @dataclass(frozen=True)
 class GaitProtocol:
-    """The numbers of protocol.md §3. Defaults are the published ones, the retry included.
+    """The numbers of docs/protocol.md §3. Defaults are the published ones, the retry included.
 
     ``retries``: how many shifted re-runs a generated gait that falls gets (0: the single
     deterministic run at r = 0); ``offset_range``: r ~ U(−offset_range, offset_range) m;
@@ -100,7 +100,7 @@ class GaitResult:
 
 @njit(cache=True)
 def ramp_toward(target, command, ramp_step):
-    """One change of the target under the rate limiter of protocol.md §3: ``ramp_step`` toward
+    """One change of the target under the rate limiter of docs/protocol.md §3: ``ramp_step`` toward
     the command, not past it. Returns (new target, whether it changed). :func:`run_gait` and the
     viewer's :class:`reflexlib.view.LiveWalker` apply it every ``ramp_every`` control steps."""
     if target < command:
@@ -126,13 +126,13 @@ def modulate(W, v, clip, bounds, out):
 def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp_step, ramp_every,
              switch_x, measure_from, measure_to, max_steps, body_mass, trace, follow_from=-1,
              at_strike=False):
-    """The loop of protocol.md §3, written as the spec writes it.
+    """The loop of docs/protocol.md §3, written as docs/protocol.md §3 gives it.
 
     ``cmd`` is the commanded target per control step counted from the switch (its last value holds
     on; one value for a generated gait). Returns (status, speed, cot, x, steps, fall code, trace
     rows): status 1 = reached measure_to, 2 = schedule finished, 0 = fell, stopped or ran out of
     steps. With a schedule (speed control, which has no distance to reach) the trial's stop rule
-    of objective.md also applies (:func:`reflexlib.sim.stopped`, the trial's convention): a walker
+    of docs/objective.md also applies (:func:`reflexlib.sim.stopped`, the trial's convention): a walker
     whose previous STOP_WINDOW v_x average below STOP_SPEED in magnitude has stopped (fall code 4),
     so that standing still or sitting is not counted as walking.
 
@@ -268,7 +268,7 @@ def _warn_outside_span(caller: str, modulator, speeds) -> None:
 def generated_gait(modulator, v_tar: float, *, setup: Setup | None = None,
                    protocol: GaitProtocol | None = None, trace: bool = False,
                    reference=None) -> GaitResult:
-    """The generated gait of ``modulator`` at target ``v_tar`` (protocol.md §3), with the retry.
+    """The generated gait of ``modulator`` at target ``v_tar`` (docs/protocol.md §3), with the retry.
 
     Run at r = 0; if it falls, re-run with offsets :func:`retry_offset` (attempt 1 …
     ``protocol.retries``) and report the first steady run. The same call gives the same bits.
@@ -296,7 +296,7 @@ def generated_gait(modulator, v_tar: float, *, setup: Setup | None = None,
 
 
 def _first_steady(run_at, protocol: GaitProtocol, v: float, runs: int) -> GaitResult:
-    """protocol.md §3's retry: ``run_at(r)`` (a :class:`GaitResult`) at r = 0, then at
+    """docs/protocol.md §3's retry: ``run_at(r)`` (a :class:`GaitResult`) at r = 0, then at
     :func:`retry_offset` (``protocol``, ``v``, attempt 1 … ``runs`` − 1) until one is steady.
     Returns the first steady run, else the r = 0 run; ``attempts`` = the runs made."""
     first = None
@@ -372,7 +372,7 @@ def speed_control(modulator, schedule: Schedule | Sequence[float] | np.ndarray, 
     the run ends when the schedule does (``steady`` = it did not fall). ``schedule`` is a
     :class:`Schedule` or the commanded speed per control step.
 
-    ``retry``: a run that falls is re-run with the generated gait's shifted window (protocol.md
+    ``retry``: a run that falls is re-run with the generated gait's shifted window (docs/protocol.md
     §3's retry, our extension to speed control): the switch at ``switch_x`` + r, r from
     :func:`retry_offset` at the schedule's first speed, attempts 1 … ``protocol.retries``; the
     first run that finishes the schedule is reported (``offset``, ``attempts``), else the r = 0

@@ -323,7 +323,7 @@ def build_model(body: Body | str = "normal") -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_string(mjcf(body))
 
 
-#: Initial state (model.md): qpos and qvel in joint order rootx, rootz, torso, right hip, knee,
+#: Initial state (docs/model.md): qpos and qvel in joint order rootx, rootz, torso, right hip, knee,
 #: ankle, toe, left hip, knee, ankle, toe.
 INITIAL_QPOS = np.array([0.0, -0.0186801687, 0.217436237,
                          -0.173920841, 0.000623753292, 0.173329897, 0.00342622122,

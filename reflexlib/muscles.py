@@ -1,5 +1,5 @@
-"""The muscles of one leg, one row each: the single table a new muscle joins (model.md
-"Muscles", objective.md "Energy").
+"""The muscles of one leg, one row each: the single table a new muscle joins (docs/model.md
+"Muscles", docs/objective.md "Energy").
 
 Everything per muscle that is not body geometry reads from :data:`MUSCLE_TABLE`: the actuator
 order of one leg (controller output, sensors, energy, traces; right leg first, then left), the
@@ -19,10 +19,10 @@ __all__ = ["Muscle", "MUSCLE_TABLE", "MUSCLES", "N_LEG_MUSCLES", "N_MUSCLES", "L
 
 
 class Muscle(NamedTuple):
-    f_max: float            # N, maximum isometric force (model.md)
-    length_range: tuple     # m, muscle-tendon length range (model.md; the same for every body)
-    radius: float           # m, r_i of the muscle mass m_i = π r_i² l0_i ρ (objective.md)
-    lam: float              # type I fibre fraction λ_i (objective.md)
+    f_max: float            # N, maximum isometric force (docs/model.md)
+    length_range: tuple     # m, muscle-tendon length range (docs/model.md; the same for every body)
+    radius: float           # m, r_i of the muscle mass m_i = π r_i² l0_i ρ (docs/objective.md)
+    lam: float              # type I fibre fraction λ_i (docs/objective.md)
 
 
 #: One leg's muscles in actuator order.

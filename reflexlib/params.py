@@ -1,6 +1,6 @@
 """The 56 reflex-controller parameters: names, search bounds and published vectors.
 
-Source: ``controller.md`` "The 56 parameters" and "Start mean and reference gait of the robustness
+Source: ``docs/controller.md`` "The 56 parameters" and "Start mean and reference gait of the robustness
 conditions". ``NAMES`` is the published order; every parameter vector in the project is a float64
 array of length 56 in this order. :class:`Params` is a typed view so that code reads ``p.G_HFL``.
 """
@@ -98,7 +98,7 @@ for _a in (BOUNDS, START_MEAN, REFERENCE_GAIT, SHORT_BODY_GAIT, DOUBLE_DELAY_GAI
     _a.setflags(write=False)
 del _a, _cols, _rows
 
-#: Reflex circuit 1: positive HFL length feedback in swing (controller.md "Swing law").
+#: Reflex circuit 1: positive HFL length feedback in swing (docs/controller.md "Swing law").
 CIRCUIT_1 = ("G_HFL", "l_off_HFL")
 #: Reflex circuit 2: HAM stretch inhibiting HFL in swing.
 CIRCUIT_2 = ("G_HAMHFL", "l_off_HAM")

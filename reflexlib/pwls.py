@@ -1,4 +1,4 @@
-"""PWLS parameter modulator P(v): performance-weighted least squares (protocol.md §2).
+"""PWLS parameter modulator P(v): performance-weighted least squares (docs/protocol.md §2).
 
 The dataset is sorted by measured speed; each sample's CoT is compared with the local mean CoT of its
 neighbours in that order and weighted ``beta_i = A ** ((CoTbar_i - CoT_i) / CoTbar_i)``. Each of the
@@ -8,7 +8,7 @@ raw-speed monomial coefficients, in the format of the published ``modulator_*.cs
 
 A modulator also knows what it was fitted on when known: A, M, the number of samples and the
 *speed span* of the data (the slowest and fastest measured speed). Outside that span P(v)
-extrapolates (protocol.md §2 fits only the measured speeds), so :func:`outside_span` gives the
+extrapolates (docs/protocol.md §2 fits only the measured speeds), so :func:`outside_span` gives the
 message that :func:`reflexlib.gait.generated_gait` warns with (:class:`SpanWarning`). The CSV stays
 in the published format, byte for byte; the fit's record is a small JSON file beside it
 (:func:`fit_record_path`: ``seed1_A1.csv`` -> ``seed1_A1.fit.json``), written by
@@ -87,7 +87,7 @@ def _check_M(M) -> int:
 
 
 def local_mean_cot(cot_sorted, M: int = 125) -> np.ndarray:
-    """Local mean CoT of each sample of a speed-sorted dataset (protocol.md §2).
+    """Local mean CoT of each sample of a speed-sorted dataset (docs/protocol.md §2).
 
     Sample i averages samples ``i-M ... i+M-1`` (2M samples, as in the published run), cut at the
     ends: ``max(0, i-M) ... min(n, i+M) - 1``. Vectorised with a cumulative sum.
@@ -107,7 +107,7 @@ def _check_A(A) -> float:
 
 
 def pwls_weights(cot_sorted, A: float, M: int = 125) -> np.ndarray:
-    """Weights ``beta_i = A ** ((CoTbar_i - CoT_i) / CoTbar_i)`` (protocol.md §2); A >= 1."""
+    """Weights ``beta_i = A ** ((CoTbar_i - CoT_i) / CoTbar_i)`` (docs/protocol.md §2); A >= 1."""
     A = _check_A(A)
     c = np.asarray(cot_sorted, dtype=np.float64)
     if c.ndim != 1 or c.size == 0:
@@ -130,7 +130,7 @@ def _unscale(a: np.ndarray, c: float, s: float) -> np.ndarray:
 
 def fit_modulator(dataset: pd.DataFrame, A: float, degree: int = 6, M: int = 125, *,
                   speed_col: str = "speed", cot_col: str = "cot") -> "Modulator":
-    """Fit the 56 PWLS polynomials of a dataset (protocol.md §2).
+    """Fit the 56 PWLS polynomials of a dataset (docs/protocol.md §2).
 
     ``dataset`` has one column per parameter (``NAMES``), the measured speed and the CoT. Rows with
     NaN/inf in these columns are dropped with a warning. Rows are stably sorted by speed; the fit
@@ -171,7 +171,7 @@ def fit_modulator(dataset: pd.DataFrame, A: float, degree: int = 6, M: int = 125
 
 
 class Modulator:
-    """Parameter modulator P(v): 56 raw-speed polynomials ``sum_k w_k v**k`` (protocol.md §2).
+    """Parameter modulator P(v): 56 raw-speed polynomials ``sum_k w_k v**k`` (docs/protocol.md §2).
 
     ``Modulator(coefficients)`` takes a (56, D+1) array in ``NAMES`` order. Evaluation is raw (no
     clipping) unless ``clip=True``, which clips to ``BOUNDS``. Metadata ``A``, ``M``,

@@ -1,10 +1,10 @@
-"""Dataset collection: CMA-ES chains over target speed, resumable and parallel (protocol.md §1).
+"""Dataset collection: CMA-ES chains over target speed, resumable and parallel (docs/protocol.md §1).
 
 A *chain* walks a list of target speeds (up: 1.3 → 2.0, down: 1.2 → 0.4 m/s, step 0.1). At each
 target it runs G generations of CMA-ES (pycma, λ = 20, μ = 10 with pycma's active negative weights
-for the other half, σ0 = 0.1), started from the spec's start mean with covariance diag(0.2·|mean|).
+for the other half, σ0 = 0.1), started from the start mean (docs/controller.md) with covariance diag(0.2·|mean|).
 
-Sampling is the published run's (protocol.md §1 "How the published run sampled"):
+Sampling is the published run's (docs/protocol.md §1 "How the published run sampled"):
 
 * **bounds by rejection** (:func:`ask_in_bounds`): each candidate is redrawn whole from the search
   distribution until all 56 coordinates are inside the bounds table, at most
@@ -103,7 +103,7 @@ LOST_WALKING = 50
 #: across sessions runs on other machines and shares the cores with other work at times, so the
 #: rate that predicts the rest is the recent one, not the chain's mean since its start.
 RATE_WINDOW = 3600.0
-#: Draws per candidate before the bounds are enforced by clipping (protocol.md §1).
+#: Draws per candidate before the bounds are enforced by clipping (docs/protocol.md §1).
 MAX_REDRAWS = 100
 #: The smallest λ a chain or start search takes: pycma's update needs 3 told candidates once
 #: mirrored sampling is off (:func:`cma_strategy`).
@@ -212,7 +212,7 @@ def cma_strategy(mean, stds, sigma0: float, popsize: int, mu: int, seed: int) ->
 
 
 def ask_in_bounds(es: cma.CMAEvolutionStrategy, bounds=P.BOUNDS, max_draws: int = MAX_REDRAWS):
-    """λ candidates inside ``bounds`` (protocol.md §1): each is redrawn whole from ``es`` until
+    """λ candidates inside ``bounds`` (docs/protocol.md §1): each is redrawn whole from ``es`` until
     every coordinate is inside, at most ``max_draws`` draws, and the last draw is then clipped.
 
     Returns (X, draws, clipped): X a list of λ arrays, ``draws[i]`` the draws candidate i took,
@@ -260,7 +260,7 @@ def carry_over(old: cma.CMAEvolutionStrategy, settings: ChainSettings, seed: int
 
 def noise_seed(seed: int, target: float, generation: int, index: int) -> np.random.SeedSequence:
     """The optimisation-noise seed of trial ``index`` of ``generation`` at ``target`` in a chain
-    of seed ``seed`` (objective.md's noise; the benchmarks replay a chain's next trials with it)."""
+    of seed ``seed`` (docs/objective.md's noise; the benchmarks replay a chain's next trials with it)."""
     return np.random.SeedSequence([int(seed), int(round(target * 1000)), int(generation), int(index)])
 
 
@@ -360,7 +360,7 @@ def write_parquet(df: pd.DataFrame, path) -> None:
 
 def read_dataset(*chains) -> pd.DataFrame:
     """A dataset: the finished parts of one or more chain folders, concatenated in target order
-    (protocol.md §1: a dataset is both chains of one seed). Each folder must be a finished chain
+    (docs/protocol.md §1: a dataset is both chains of one seed). Each folder must be a finished chain
     (its ``summary.json`` lists the parts, with their hashes checked when the chain finished)."""
     frames = []
     for out in map(Path, chains):

@@ -1,8 +1,8 @@
 """The closed loop of model, reflex controller and energy, one control step at a time.
 
-A control step (controller.md "When each quantity is read"): flags and stimulation from the
+A control step (docs/controller.md "When each quantity is read"): flags and stimulation from the
 recorded history → (noise) → clip → set the controls → ``mj_step`` four times → record the
-observation as MuJoCo leaves it → the step's metabolic rate (objective.md).
+observation as MuJoCo leaves it → the step's metabolic rate (docs/objective.md).
 
 The whole step is compiled with numba, and so are the loops of :mod:`reflexlib.trial` and
 :mod:`reflexlib.gait` that call it: MuJoCo's C ``mj_step`` is called from compiled code through
@@ -51,7 +51,7 @@ N_LEGS = len(LEGS)
 FALL_NONE, FALL_CONTACT, FALL_PELVIS_LOW, FALL_UNSTABLE, FALL_STOPPED = range(5)
 FALL_REASONS = {FALL_NONE: None, FALL_CONTACT: "contact", FALL_PELVIS_LOW: "pelvis_low",
                 FALL_UNSTABLE: "unstable", FALL_STOPPED: "stopped"}
-PELVIS_LOW = -0.9           # rootz threshold of the normal body (objective.md), scaled with the body
+PELVIS_LOW = -0.9           # rootz threshold of the normal body (docs/objective.md), scaled with the body
 
 
 def pelvis_low(body: Body) -> float:
@@ -59,7 +59,7 @@ def pelvis_low(body: Body) -> float:
     trial"): the normal threshold times the body's scale, or -inf for a body without the test
     (the published short body falls by contact only)."""
     return PELVIS_LOW * body.scale if body.pelvis_fall else -math.inf
-#: The stop rule of objective.md: from control step STOP_WINDOW + 1 on, |mean of the previous
+#: The stop rule of docs/objective.md: from control step STOP_WINDOW + 1 on, |mean of the previous
 #: STOP_WINDOW v_x| below STOP_SPEED (m/s) ends a trial (:func:`stopped`).
 STOP_WINDOW, STOP_SPEED = 700, 0.05
 
@@ -116,7 +116,7 @@ class Sim(NamedTuple):
     warnings: np.ndarray        # (1,) unstable-warning count at reset
     u: np.ndarray               # (actuators,) stimulations applied
     rates: np.ndarray           # (actuators,) metabolic rate per muscle (W, without basal)
-    delay_long: int             # control steps (controller.md)
+    delay_long: int             # control steps (docs/controller.md)
     delay_medium: int
     delay_short: int
     pelvis_low: float           # rootz at or below which the walker has fallen (m)
@@ -220,7 +220,7 @@ def control_step(sim, p, eps, noisy):
 
 @njit(cache=True)
 def stopped(j, window_sum, window, speed):
-    """The stop rule of objective.md at control step j (0-based), after the step and before its
+    """The stop rule of docs/objective.md at control step j (0-based), after the step and before its
     v_x is recorded: j ≥ window + 1 and |mean of the previous ``window`` v_x| < ``speed`` (the
     published code: ``num > 700 and abs(mean(vel[-700:])) < 0.05``). ``window_sum`` is the sum
     of the ring :func:`record_vx` keeps."""
@@ -239,7 +239,7 @@ def record_vx(ring, window_sum, j, vx):
 
 @njit(cache=True)
 def energy_rate(sim):
-    """Metabolic rate of the step just taken (objective.md), per muscle left in ``rates``."""
+    """Metabolic rate of the step just taken (docs/objective.md), per muscle left in ``rates``."""
     sens = sim.sensordata
     return metabolic_rate(sim.u, sens[SENSOR_FORCE:SENSOR_FORCE + N_MUSCLES],
                           sens[SENSOR_LENGTH:SENSOR_LENGTH + N_MUSCLES],
@@ -314,7 +314,7 @@ class Walker:
         self._no_eps = np.zeros(N_MUSCLES)
 
     def reset(self, params) -> None:
-        """Initial state (model.md), activations 0, history filled with the first observation."""
+        """Initial state (docs/model.md), activations 0, history filled with the first observation."""
         p = check_params(params)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)

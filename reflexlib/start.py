@@ -1,8 +1,8 @@
-"""A start gait for a condition the paper did not run (beyond the paper; protocol.md §1, §3).
+"""A start gait for a condition the paper did not run (beyond the paper; docs/protocol.md §1, §3).
 
 Every chain starts its search from a start mean that walks, and every generated gait walks the
-same vector as its reference gait until x = 5 m (controller.md "Start mean and reference gait of
-the robustness conditions", protocol.md §3). The paper gives three: the normal body's, the short
+same vector as its reference gait until x = 5 m (docs/controller.md "Start mean and reference gait of
+the robustness conditions", docs/protocol.md §3). The paper gives three: the normal body's, the short
 body's and the doubled delays'. On any other body or delay none walks (on a body scaled by 0.9
 the normal start falls within a second), and a chain started there finds next to no walking
 sample. :func:`find_start` finds one:
@@ -15,7 +15,7 @@ sample. :func:`find_start` finds one:
 2. **CMA-ES** (pycma with :mod:`reflexlib.search`'s sampler: bounds by whole-vector rejection,
    :func:`~reflexlib.search.ask_in_bounds`; its own seeded RandomState; told with
    ``check_points=False``; start stds sqrt(cov_factor·|mean|), σ0), λ candidates per
-   generation, each one full noisy trial (objective.md) at the target. The candidates of a
+   generation, each one full noisy trial (docs/objective.md) at the target. The candidates of a
    generation meet the same noise (common random numbers: seed, 1, generation), so they are
    ranked by their parameters, not by their noise draws.
 3. **First survival, then cost.** The fitness is lexicographic: a trial that walked its T steps
@@ -164,7 +164,7 @@ def write_start(path, x) -> None:
 # ---- the nearest known start -----------------------------------------------------------------
 
 def known_starts() -> dict:
-    """The published starts by name: (body scale, delay factor, vector) (controller.md)."""
+    """The published starts by name: (body scale, delay factor, vector) (docs/controller.md)."""
     return {"normal": (1.0, 1.0, P.START_MEAN), "short_body": (BODIES["short"].scale, 1.0, P.SHORT_BODY_GAIT),
             "double_delay": (1.0, 2.0, P.DOUBLE_DELAY_GAIT)}
 

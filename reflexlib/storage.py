@@ -1,4 +1,4 @@
-"""Writing result files so that a crash never leaves half of one (protocol.md: nothing lost).
+"""Writing result files so that a crash never leaves half of one (docs/protocol.md: nothing lost).
 
 :func:`write_atomic` is the one way the package replaces a file it may have to read back after a
 crash: chain checkpoints, dataset parts, summaries, convergence logs and gait cache entries.

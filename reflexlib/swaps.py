@@ -1,7 +1,7 @@
 """Which chain makes a dataset's modulator walk badly: refits from other chains, and the samples
 per chain target (beyond the paper; REPORT.md, "Why dataset 1's modulator walks worst").
 
-A dataset is its two chains merged (protocol.md §1), and its A = 1 modulator is fitted to every
+A dataset is its two chains merged (docs/protocol.md §1), and its A = 1 modulator is fitted to every
 walking sample of both (§2). When a dataset's generated gaits fall at some targets, two questions
 say where the cause lies, and neither needs new search:
 
@@ -39,7 +39,7 @@ def _scaled(X: np.ndarray) -> np.ndarray:
 
 def swap_gaits(chains: Path, combos: dict, cond, *, A: float = 1.0, workers: int = 1,
                cache_dir=None, progress=None) -> pd.DataFrame:
-    """The generated gaits (protocol.md §3, at ``cond.gait_targets``) of the A-modulator fitted
+    """The generated gaits (docs/protocol.md §3, at ``cond.gait_targets``) of the A-modulator fitted
     (§2, ``cond.degree``, ``cond.M``) to the samples of each combination of chains.
 
     ``chains`` is the condition's chains folder; ``combos`` maps a name to ``(up, down)`` chain

@@ -1,6 +1,6 @@
 """Speed transitions: how fast can a modulator P(v) change the walker's speed? (beyond the paper)
 
-The paper changes the target at 0.05 m/s per second (protocol.md §3, Fig 9); people change speed by
+The paper changes the target at 0.05 m/s per second (docs/protocol.md §3, Fig 9); people change speed by
 1 m/s in under 2 s. This study starts each run from a steady gait at v1 and changes the target to
 v2 at a ramp rate from 0.05 m/s² up to an instantaneous step, with one of these ways of applying
 P(v) during the change (:data:`STRATEGIES`):
@@ -24,7 +24,7 @@ so every run from v1 is the same walk up to its k0.
 
 Measured per run (stride = right heel strike to the next, as in Fig 9; its speed is the mean v_x):
 
-* ``success``: no fall and no stop (objective.md's stop rule) for ``hold`` seconds after the
+* ``success``: no fall and no stop (docs/objective.md's stop rule) for ``hold`` seconds after the
   target reached v2 (within ``reach_tolerance``; for ``strike`` the speed the parameters were
   evaluated at);
 * ``settling_s``: from the start of the change to the mid time of the first stride from which

@@ -1,10 +1,10 @@
-"""One evaluation trial of a parameter set at a target speed (objective.md "One evaluation trial").
+"""One evaluation trial of a parameter set at a target speed (docs/objective.md "One evaluation trial").
 
 ``evaluate(params, v_tar, setup=Setup.normal(), noise_seed=None) -> TrialResult``: reset, up to T
 control steps with fixed parameters, the per-step cost c_t and the end term, the fall and stop
 rules. With ``noise_seed`` the optimisation noise is on: from control step j = 1001 (0-based; the
 published code tests ``j > 1000``) each stimulation is multiplied by (1 + ε), ε ~ N(0, σ²), drawn
-from ``numpy.random.default_rng(seed)`` (controller.md "Output"). The stop rule is objective.md's:
+from ``numpy.random.default_rng(seed)`` (docs/controller.md "Output"). The stop rule is docs/objective.md's:
 at control step j ≥ 701, after the step and before its v_x is recorded, |mean of the previous 700
 v_x| < 0.05 m/s ends the trial (the step's energy and cost count; :func:`reflexlib.sim.stopped`).
 """
@@ -36,9 +36,9 @@ class Setup:
     α_c = 5000, α_v = 5, α_t = 1, T = 5000 control steps, optimisation noise σ = 0.1 from control
     step ``noise_start`` = 1001 on (0-based, the first noisy step).
     ``start`` names the parameter vector used as start mean and reference gait ("normal",
-    "short_body" or "double_delay", controller.md), or is the path of a parameter CSV
+    "short_body" or "double_delay", docs/controller.md), or is the path of a parameter CSV
     (``parameter,value`` rows, e.g. a start found by :mod:`reflexlib.start`): that vector is then
-    both the start mean and the reference gait (protocol.md §3). The file is read when the vector
+    both the start mean and the reference gait (docs/protocol.md §3). The file is read when the vector
     is first needed, so a Setup can name a start that a workflow rule has still to write.
     """
 
@@ -52,7 +52,7 @@ class Setup:
     noise: float = 0.1
     noise_start: int = 1001
     start: str = "normal"
-    #: Cost terms (objective.md): fall penalty while t < fall_window, end term around cot_offset,
+    #: Cost terms (docs/objective.md): fall penalty while t < fall_window, end term around cot_offset,
     #: cap, and the stop rule (from step stop_window + 1 on, |mean of the previous stop_window v_x|
     #: below stop_speed).
     fall_penalty: float = 5000.0
@@ -106,7 +106,7 @@ class Setup:
 
     @property
     def reference_gait(self) -> np.ndarray:
-        """The reference gait of the generated gaits (protocol.md §3): the named start's
+        """The reference gait of the generated gaits (docs/protocol.md §3): the named start's
         published reference vector, or the start file's vector."""
         return REFERENCE_VECTORS[self.start] if self.start_file is None else self.start_mean
 
@@ -121,14 +121,14 @@ class Setup:
         return d
 
 
-#: The start vectors by name: the start mean of the searches (controller.md) ...
+#: The start vectors by name: the start mean of the searches (docs/controller.md) ...
 START_VECTORS = {"normal": P.START_MEAN, "short_body": P.SHORT_BODY_GAIT,
                  "double_delay": P.DOUBLE_DELAY_GAIT}
 #: ... and the reference gait of the generated gaits under the same name.
 REFERENCE_VECTORS = {"normal": P.REFERENCE_GAIT, "short_body": P.SHORT_BODY_GAIT,
                      "double_delay": P.DOUBLE_DELAY_GAIT}
 
-#: The one registry of the paper's conditions (protocol.md §4, Fig 18): each preset is the Setup
+#: The one registry of the paper's conditions (docs/protocol.md §4, Fig 18): each preset is the Setup
 #: fields that differ from the defaults. ``Setup.named(name)`` and ``Setup.<name>()`` build them,
 #: the config's conditions name one as ``setup:`` (:func:`reflexlib.study.condition`) and the
 #: CLI's ``--setup`` offers them; a new condition is one entry here.

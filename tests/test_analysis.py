@@ -121,7 +121,7 @@ def test_substitution_identical_is_zero_and_ranking():
 
 
 # ---- gait cycles --------------------------------------------------------------------------------
-# ---- the recorded rule of Figs 10, 12, 14, 18 (protocol.md §4, "Which points enter a fit") -------
+# ---- the recorded rule of Figs 10, 12, 14, 18 (docs/protocol.md §4, "Which points enter a fit") -------
 def test_rule_range_is_the_targets_span_on_the_grid_within_cot_range():
     assert an.rule_range([0.75, 0.8, 1.6], (0.7, 1.6)) == (0.7, 1.6)        # the paper's 0.7 for 0.75
     assert an.rule_range([0.8, 0.9, 1.5], (0.7, 1.6)) == (0.8, 1.5)
@@ -309,7 +309,7 @@ def test_contact_chatter_is_not_a_gait_cycle():
 
 
 def test_mean_and_std_over_datasets_are_the_published_np_std():
-    """published_numbers.md: mean ± np.std (ddof = 0) over datasets; one dataset has no std."""
+    """docs/published_numbers.md: mean ± np.std (ddof = 0) over datasets; one dataset has no std."""
     t = pd.concat([gaits(Q, A=1, dataset=d) for d in ("d1", "d2", "d3")]
                   + [gaits(tuple(np.array(Q) * f), A=10, dataset=d)
                      for f, d in ((0.9, "d1"), (0.95, "d2"), (1.0, "d3"))], ignore_index=True)

@@ -34,7 +34,7 @@ def per_target_rows(shift=0.0):
 
 
 def paper_tables(v_range=(0.7, 1.6)):
-    """The paper's numbers (published_numbers.md) in the shape of our tables."""
+    """The paper's numbers (docs/published_numbers.md) in the shape of our tables."""
     ds = pd.DataFrame({"condition": "normal", "dataset": [1, 2, 3], "n_trials": claims.PAPER_TRIALS,
                        "n_walking": claims.PAPER_SAMPLES, "speed_min": claims.PAPER_SPEED_MIN,
                        "speed_max": claims.PAPER_SPEED_MAX})

@@ -92,7 +92,7 @@ def test_the_short_body_has_no_pelvis_height_fall():
 
 
 def test_short_body_and_double_delay_gaits_walk():
-    """The robustness conditions' own gaits (controller.md) walk their whole trial."""
+    """The robustness conditions' own gaits (docs/controller.md) walk their whole trial."""
     for setup, x in ((Setup.short_body(), P.SHORT_BODY_GAIT), (Setup.double_delay(), P.DOUBLE_DELAY_GAIT)):
         r = evaluate(x, 1.25, setup=setup)
         assert r.walked, (setup.name, r)
@@ -327,7 +327,7 @@ def test_same_seed_same_result_other_seed_other_trajectory():
 
 
 def test_cost_and_cot_recomputed_step_by_step():
-    """f and CoT of evaluate() against the formulas of objective.md, stepped from Python."""
+    """f and CoT of evaluate() against the formulas of docs/objective.md, stepped from Python."""
     setup = Setup(T=400)
     r = evaluate(P.REFERENCE_GAIT, 1.1, setup=setup)
     w = walker_for(setup.body, setup.delays)
@@ -398,7 +398,7 @@ def test_unstable_simulation_ends_as_a_fall():
 
 
 def test_noise_first_changes_a_stimulation_at_step_1001():
-    """controller.md: noise from control step j = 1001 (0-based; the published code tests j > 1000)."""
+    """docs/controller.md: noise from control step j = 1001 (0-based; the published code tests j > 1000)."""
     assert Setup().noise_start == 1001
     quiet = evaluate(P.REFERENCE_GAIT, 1.25, setup=Setup(T=1001))
     noisy = evaluate(P.REFERENCE_GAIT, 1.25, setup=Setup(T=1001), noise_seed=5)
@@ -409,7 +409,7 @@ def test_noise_first_changes_a_stimulation_at_step_1001():
 
 
 def test_stop_rule_at_step_701_on_the_previous_700_speeds():
-    """objective.md: at step j >= 701, after the step and before its v_x is recorded, stop if
+    """docs/objective.md: at step j >= 701, after the step and before its v_x is recorded, stop if
     |mean of v_x of steps j-700 … j-1| < stop_speed; the stopping step's cost counts."""
     w = walker_for(Setup().body, Setup().delays)
     w.reset(P.REFERENCE_GAIT)

@@ -1,4 +1,4 @@
-"""Tests of the PWLS parameter modulator (protocol.md §2)."""
+"""Tests of the PWLS parameter modulator (docs/protocol.md §2)."""
 import warnings
 from pathlib import Path
 

@@ -191,7 +191,7 @@ def test_killed_chain_leaves_no_worker_behind(tmp_path):
     assert not alive, f"workers still running after the chain was killed: {alive}"
 
 
-# ---- sampling as the published run did (protocol.md §1) ------------------------------------------
+# ---- sampling as the published run did (docs/protocol.md §1) ------------------------------------------
 def _truncated_normal(mu, sd, lo, hi):
     """Mean and std of N(mu, sd²) truncated to [lo, hi]."""
     phi = lambda z: math.exp(-z * z / 2) / math.sqrt(2 * math.pi)       # noqa: E731

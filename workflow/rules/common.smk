@@ -93,7 +93,7 @@ CHAIN = f"{R}/{{cond}}/chains/seed{{seed}}_{{direction}}"
 
 
 def chain_recorded_settings(w):
-    """No input: checks that a chain folder (protocol.md §1) either is new or records (in its
+    """No input: checks that a chain folder (docs/protocol.md §1) either is new or records (in its
     settings.json, written by the chain and committed with it) the settings config gives it,
     else stops the plan naming what differs. Snakemake sees a change of params only in its
     records, which a fresh clone has none of, and a finished chain has no input a change could

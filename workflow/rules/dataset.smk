@@ -1,4 +1,4 @@
-# protocol.md §1: CMA-ES chains over target speed; a dataset is both chains of one seed merged
+# docs/protocol.md §1: CMA-ES chains over target speed; a dataset is both chains of one seed merged
 # (or, where the record <condition>/chains/replaced.json says so, one of them replaced by a chain of
 # another seed).
 

@@ -1,4 +1,4 @@
-# protocol.md §2–§3: a PWLS modulator per A, then the generated gaits of each family.
+# docs/protocol.md §2–§3: a PWLS modulator per A, then the generated gaits of each family.
 
 
 rule modulator:

@@ -81,7 +81,7 @@ properties:
         default: 1.0
         description: >
           weight of the shortening work in Fig 15's energy per muscle (the published script's
-          per-muscle energy has none: 1; the cost and every CoT keep objective.md's 1.25)
+          per-muscle energy has none: 1; the cost and every CoT keep docs/objective.md's 1.25)
       fig15_distance: {type: number, exclusiveMinimum: 0, default: 30.0}
       snapshot_every: {type: number, exclusiveMinimum: 0, default: 0.25}
       video: {type: boolean, default: true}
@@ -137,7 +137,7 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: protocol.md §3, every number of the generated gait
+    description: docs/protocol.md §3, every number of the generated gait
     properties:
       start_target: {type: number, exclusiveMinimum: 0, default: 1.251}
       ramp_step: {type: number, exclusiveMinimum: 0, default: 0.005}
@@ -274,7 +274,7 @@ $defs:
         description: >
           m/s; Fig 14 the paper's text's way (fig14_circuits_text.csv) leaves out of the CoT fits
           the gaits whose speed misses the target by more. No other fit does: the published Fig 10
-          and 12 scripts fit every gait (protocol.md §4)
+          and 12 scripts fit every gait (docs/protocol.md §4)
       fig14_script:
         type: [object, "null"]
         additionalProperties: false

@@ -1,4 +1,4 @@
-"""Rule modulator: the PWLS modulator of one dataset for one A (protocol.md §2), read from the
+"""Rule modulator: the PWLS modulator of one dataset for one A (docs/protocol.md §2), read from the
 dataset's two chains, or a given modulator (a condition with ``modulators:``, e.g. the paper's
 published ones), checked and copied.
 

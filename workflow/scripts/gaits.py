@@ -1,4 +1,4 @@
-"""Rule gaits: the generated gaits of one gait family of one dataset (protocol.md §3–§4)."""
+"""Rule gaits: the generated gaits of one gait family of one dataset (docs/protocol.md §3–§4)."""
 import time
 
 from reflexlib.gait import gait_sweep

@@ -1,4 +1,4 @@
-"""Rule dataset: both chains of one seed merged into one dataset (protocol.md §1).
+"""Rule dataset: both chains of one seed merged into one dataset (docs/protocol.md §1).
 
 The merged table is a working copy (git-ignored): the rows are stored once, in the chains' parts.
 """

@@ -108,14 +108,14 @@ counts = verdicts["verdict"].value_counts()
 s += ["## Verdicts\n",
       f"Each claim of the paper for the normal condition (here `{NORMAL}`"
       + ("" if HAS_DATASETS else ": the paper's own modulators of normal dataset 1, so n = 1 and no dataset")
-      + "), the paper's number (`published_numbers.md`), ours (mean ± std over datasets, `np.std` "
+      + "), the paper's number (`docs/published_numbers.md`), ours (mean ± std over datasets, `np.std` "
       "ddof = 0; n = datasets, the figure runs of Figs 8, 9, 15 and 17 too: every dataset's "
       "modulator runs them, the figures show the first's) and a verdict. The "
       "tolerances are named and justified in `reflexlib/claims.py`, fixed before our numbers; the "
       "table is also `tables/claims.csv`. "
       + ", ".join(f"{counts.get(v, 0)} {v}" for v in claims.VERDICTS if counts.get(v, 0)) + ".\n",
       "Which gaits enter a ∫CoT fit (Figs 10, 12, 14, 18) is one recorded rule, the tables' and "
-      "`claims.csv`'s `rule` column (`reflexlib.analysis.POINT_RULE`; protocol.md §4): "
+      "`claims.csv`'s `rule` column (`reflexlib.analysis.POINT_RULE`; docs/protocol.md §4): "
       f"*{analysis.point_rule()}*. No gait is left out for missing its target (the published Fig 10 "
       "and 12 scripts fit every gait); Fig 14 is given both ways, the script's (compared with the "
       "published numbers) and the text's (gaits missing the target by more than 0.05 m/s left out "
