@@ -6,7 +6,7 @@
 # degree, A values, gait protocol and analyses are the paper's.
 # The short body and the doubled delays are not run: in 20 generations per target the doubled
 # delays' search found no walking sample here (it needs more generations), and the short body's
-# run here predates the fix of its geometry (README); their settings stay below for `run:`.
+# run here predates the fix of its geometry (docs/known_differences.md, "Short body"); their settings stay below for `run:`.
 # With 20 generations per target the samples stay near the start gait (about 1.1-1.35 m/s), so
 # the generated gaits, ∫CoT and substitutions use targets and a speed range inside that span.
 # body90 (beyond the paper, the README's example): a body scaled by 0.9, whose start gait rule

@@ -373,7 +373,7 @@ def muscle_energy(trace: pd.DataFrame, distance_window=None, work_factor: float 
 
 
 # ---- human reference data (Fig 8; Schwartz et al. 2008) -----------------------------------------
-#: The human speed groups compared with the model, m/s for this 0.9 m leg (data/README.md).
+#: The human speed groups compared with the model, m/s for this 0.9 m leg (docs/protocol.md, Fig 8).
 HUMAN_GROUP_SPEEDS = {"slow": 0.9, "free": 1.25, "fast": 1.6}
 #: canonical name → (sheet, variable in column A); angles in degrees, forces in body weights.
 HUMAN_VARIABLES = {

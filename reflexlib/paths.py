@@ -1,4 +1,4 @@
-"""Where a run's files are, whatever the working directory (README "What comes out").
+"""Where a run's files are, whatever the working directory (README, "What comes out").
 
 The workflow's paths (``config.yaml``'s ``results``, ``human_data`` and given modulators, a rule's
 inputs, a run's ``config.json``) are relative to the repository root, where Snakemake runs. A

@@ -57,7 +57,7 @@ def repo_copy(dest: Path) -> Path:
 
 def through_slurm(c: slurm_cluster.SlurmCluster) -> list[str]:
     """What a user of this cluster adds to ``--profile profiles/slurm``: partition, account and
-    cores per job (README, "Running on a cluster"), and quick status polling for a short run.
+    cores per job (docs/cluster.md), and quick status polling for a short run.
     (On the command line these replace the profile's ``default-resources`` and ``set-*`` lists,
     so all their entries are repeated.)"""
     n = CORES_PER_JOB

@@ -20,7 +20,7 @@ set-threads:
 set-resources:
   chain:
     cpus_per_task: 8
-    runtime: 1440                # minutes; see the README for measured trials per second
+    runtime: 1440                # minutes; see docs/cluster.md for measured trials per second
     mem_mb: 8000
   gaits:
     cpus_per_task: 8

@@ -55,7 +55,7 @@ rule dataset:
 
 
 rule chains:
-    """Every chain of the conditions run (the study's compute, resumable from git): the README's
-    study command; `snakemake --cores 2` reaches them through the datasets anyway."""
+    """Every chain of the conditions run (the study's compute, resumable from git): the
+    study command of docs/study.md; `snakemake --cores 2` reaches them through the datasets anyway."""
     input:
         [p for c in SEARCHED for p in chain_summaries(c)],
