@@ -203,42 +203,72 @@ def _window(c) -> str:
     return f" (last {w / 60:.0f} min)" if 0 < w < c["seconds"] else ""
 
 
+def _ago(seconds: float) -> str:
+    """How long ago, in the unit that reads best: minutes, hours, days."""
+    seconds = max(seconds, 0.0)
+    if seconds < 60:
+        return "under a minute ago"
+    return f"about {_span(seconds)} ago"
+
+
+def _span(seconds: float) -> str:
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h" if seconds < 2 * 86400 else f"{seconds / 86400:.1f} days"
+
+
+def _last_generation(c: dict, now: float) -> str:
+    """When a chain's last generation ended, from what the chain recorded
+    (:func:`reflexlib.progress.last_generation_time`), with how long ago."""
+    import time as _time
+    t = c.get("last_time")
+    if t is None:
+        return "last generation: time not recorded (a run from before chain.log named its start)"
+    stamp = _time.strftime("%Y-%m-%d %H:%M UTC", _time.gmtime(t))
+    return f"last generation {stamp}, {_ago(now - t)}"
+
+
 def cmd_status(args) -> int:
-    """Every chain of the study under RESULTS (the chains its last workflow run planned, else the
-    chain folders found: ``<results>/<condition>/chains/*`` and one run level deeper) with its
-    state, trials, rate and ETA, then its walking fraction per target; then each kind of planned
-    product present of planned; then the study in the workflow's progress line
-    (:mod:`reflexlib.progress`: the chains' ETA is all remaining trials, of started chains and
-    not, over the running chains' measured rates) and where the logs are."""
-    import os
+    """Every chain of the study under RESULTS with its state (done; running: a process holds its
+    lock; starting: its run has begun and not yet taken it; stopped; not started), trials, rate, ETA and the time of its last generation (from its
+    own records, not file dates), then its walking fraction per target: first the chains its
+    last workflow run planned as jobs (without a plan, the chain folders found:
+    ``<results>/<condition>/chains/*`` and one run level deeper), then the study's other chains
+    (finished before, or left out of the run's targets; with their record of a replacement);
+    then each kind of planned product present of planned; then the study in the workflow's
+    progress line (:mod:`reflexlib.progress`: the chains' ETA is all remaining trials of the
+    planned jobs, of started chains and not, over the running chains' measured rates) and where
+    the logs are."""
     import time as _time
     from pathlib import Path
     from .progress import PLAN, items_eta, progress_line, study_status
-    from .search import LOST_WALKING, chain_status
+    from .search import LOST_WALKING
     from .study import REPLACED_JSON, read_replaced
     root = Path(args.results)
     if not root.is_dir():
         raise ValueError(f"no results folder {root}")
-    st = study_status(root)
-    if not st["chains"] and not st["products"]:
+    now = _time.time()
+    st = study_status(root, now=now)
+    if not st["chains"] and not st["products"] and not st["others"]:
         print(f"no chains under {root}")
         return 0
-    now = _time.time()
-    folders = {Path(c["folder"]) for c in st["chains"].values()}
+    every = {**st["chains"], **st["others"]}
+    folders = {Path(c["folder"]) for c in every.values()}
     # each condition's record of replaced chains, read once for all its chains
     records = {p: read_replaced(p / REPLACED_JSON) for p in sorted({f.parent for f in folders})}
 
     def show(name, c, note=""):
-        if c["state"] == "not started":
+        if c["state"] == "not started" and not c["running"]:
             planned = f": {c['trials']} trials planned" if c["trials"] else ""
             print(f"{name:40s} not started{planned}")
             return
-        conv = Path(c["folder"]) / "convergence.csv"
-        age = (f", last generation {(now - conv.stat().st_mtime) / 60:.0f} min ago"
-               if c["state"] != "complete" and conv.exists() else "")
-        print(f"{name:40s} {c['state']:18s} {c['trials_done']:6d}/{c['trials']} trials, "
+        if c["state"] == "not started":
+            print(f"{name:40s} starting: its run checks the physics before its first generation")
+            return
+        eta = f", ETA {c['eta_s'] / 3600:.1f} h" if c["state"] != "complete" else ""
+        print(f"{name:40s} {c['label']:11s} {c['trials_done']:6d}/{c['trials']} trials, "
               f"target {c['target']:.2f} gen {c['generation']}, {c['walking_samples']} walking, "
-              f"{c['trials_per_s']:.2f} trials/s{_window(c)}, ETA {c['eta_s'] / 3600:.1f} h{age}")
+              f"{c['trials_per_s']:.2f} trials/s{_window(c)}{eta}, {_last_generation(c, now)}")
         for t, d in c["per_target"].items():
             first = "-" if d["first_walker"] is None else d["first_walker"]
             print(f"    {t:.2f} m/s: {d['generations']:3d} generations, walking {d['walking_fraction']:6.1%}, "
@@ -253,18 +283,18 @@ def cmd_status(args) -> int:
 
     for name, c in st["chains"].items():
         show(name, c)
-    # a replaced chain the plan leaves out (rule chains runs only the datasets' chains) is still
-    # shown, after the planned ones, so its record stays in sight; it is not in the study's totals
-    for chains, replaced in records.items():
-        for r in replaced:
-            lost = chains / r.lost
-            if lost not in folders and (lost / "settings.json").exists():
-                show(os.path.relpath(lost, root), chain_status(lost), "; not in this run's plan, "
-                     "nor in the study's totals")
+    if st["others"]:
+        print(f"the study's chains that are no job of this run's plan (done before, or left out of "
+              f"its targets; not in the study line's totals):")
+    for name, c in st["others"].items():
+        show(name, c, "; not in this run's plan, nor in the study's totals")
     for kind, p in st["products"].items():
         under_way = (f" (the missing ones' jobs: {p['items']}/{p['items_total']} gaits{items_eta(p)})"
                      if p["items_total"] else "")
         print(f"{kind:40s} {p['done']}/{p['total']} present{under_way}")
+    labels = [c["label"] for c in every.values()]
+    print(f"every chain: {len(labels)}, " + ", ".join(
+        f"{labels.count(k)} {k}" for k in ("done", "running", "starting", "stopped", "not started") if k in labels))
     print(f"study: {progress_line(st)}")
     if not st["planned"]:
         print(f"(chains found under {root}; a run of the workflow writes its plan, {root / PLAN}, "

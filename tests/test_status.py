@@ -1,10 +1,13 @@
-"""The study's progress (issue 14): `reflexlib status` on a partly finished smoke study, the
-progress line from its files, and the workflow's terminal lines (none for a dry run)."""
+"""The study's progress: `reflexlib status` on a partly finished smoke study, the progress line
+from its files, a chain running while a process holds its lock, its times from its own records,
+every chain of the study listed, and the workflow's terminal lines (none for a dry run)."""
+import contextlib
 import json
 import math
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -32,6 +35,28 @@ class _StopAt:
 
     def flush(self):
         pass
+
+
+@contextlib.contextmanager
+def held(folder):
+    """The chain's lock held by another process (as a running chain holds it) while inside."""
+    code = ("import sys; from pathlib import Path; from reflexlib.search import chain_lock\n"
+            f"with chain_lock(Path({str(folder)!r})):\n    print('held', flush=True); sys.stdin.read()")
+    p = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                         text=True, cwd=ROOT)
+    try:
+        assert p.stdout.readline().strip() == "held"
+        yield p
+    finally:
+        p.stdin.close()
+        p.wait(timeout=60)
+
+
+def status(root) -> list:
+    """The lines of `reflexlib status root`, which must succeed."""
+    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(root)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return r.stdout.splitlines()
 
 
 def _smoke_config(results):
@@ -100,9 +125,11 @@ def test_status_of_a_partly_finished_smoke_study(partly):
         assert len(found) == 1, r.stdout
         return found[0]
 
-    assert "complete" in line("normal/chains/seed1_up ") and f"{e['normal/chains/seed1_up']['done']}/" in r.stdout
+    assert line("normal/chains/seed1_up ").split()[1] == "done"
+    assert f"{e['normal/chains/seed1_up']['done']}/" in r.stdout
     s_down = chains["normal/chains/seed1_down"][1]
-    assert (f"running or stopped {down['done']:6d}/{down['trials']} trials, "
+    assert line("normal/chains/seed1_down ").split()[1] == "stopped"       # no process holds it
+    assert (f" {down['done']}/{down['trials']} trials, "
             f"target {s_down.targets[1]:.2f} gen 2") in line("normal/chains/seed1_down ")
     for d in ("up", "down"):
         assert line(f"other_cost/chains/seed1_{d} ").endswith(
@@ -113,38 +140,159 @@ def test_status_of_a_partly_finished_smoke_study(partly):
     done = sum(c["done"] for c in e.values())
     total = sum(c["trials"] for c in e.values())
     walking = sum(c["walking"] for c in e.values()) / sum(c["counted"] for c in e.values())
-    rate = down["done"] / down["seconds"]                 # the one chain running (just written)
+    rate = down["done"] / down["seconds"]                 # the one chain started, stopped
     study = line("study: ")          # the ETA itself: test_progress_line_from_the_files_alone
-    assert study.startswith(f"study: chains 1/4 done, 1 running: {done}/{total} trials "
+    assert study.startswith(f"study: chains 1/4 done, 0 running: {done}/{total} trials "
                             f"({done / total:.0%}), walking {walking:.0%}, ETA "), study
-    assert f" at {rate:.2f} trials/s | " in study
+    assert f" at {rate:.2f} trials/s (as measured before) | " in study
+    assert line("every chain: ") == "every chain: 4, 1 done, 1 stopped, 2 not started"
     assert "gait tables 1/3 (+40/440 gaits under way, ETA 1 min)" in study and "datasets 0/1" in study
     assert f"{root / 'logs'}/chain_<condition>" in line("per-chain logs")
 
 
 def test_progress_line_from_the_files_alone(partly):
-    """The summary is a function of the files and the time given: the stopped chain's rate is
-    the ETA's while it counts as running, the measured rates' 'as before' once it is old."""
+    """The summary is a function of the files: a chain counts as running while a process holds
+    its lock (with the trials of the generation it computes under way, and its rate the ETA's),
+    not by the age of its files; once the lock is free the ETA is the measured rates' 'as
+    before'. Where the lock cannot be read (its holder on another host), its logs' age tells."""
     root, chains = partly
     plan = json.loads((root / PLAN).read_text())
-    conv = chains["normal/chains/seed1_down"][0] / "convergence.csv"
-    t = conv.stat().st_mtime
+    folder = chains["normal/chains/seed1_down"][0]
     e = _expected(chains)
     remaining = sum(c["trials"] - c["done"] for n, c in e.items() if n != "normal/chains/seed1_up")
     rate = e["normal/chains/seed1_down"]["done"] / e["normal/chains/seed1_down"]["seconds"]
-    running = study_status(root, plan, now=t + 1)
+    popsize = chains["normal/chains/seed1_down"][1].popsize
+    t = (folder / "convergence.csv").stat().st_mtime
+    with held(folder):
+        running = study_status(root, plan, now=t + 10 * 3600)          # however old its files
+        line = progress_line(running)
     assert running["chains_running"] == 1 and running["remaining"] == remaining
     assert running["eta_s"] == pytest.approx(remaining / rate)
-    old = study_status(root, plan, now=t + 10 * 3600)
-    assert old["chains_running"] == 0 and old["eta_s"] == pytest.approx(remaining / rate)
-    line = progress_line(old)
-    assert line.startswith("chains 1/4 done, 0 running") and "(as measured before)" in line
-    assert progress_line(running).split(" | ")[1:] == line.split(" | ")[1:]   # products: no time
+    assert running["chains"]["normal/chains/seed1_down"]["label"] == "running"
+    assert line.startswith("chains 1/4 done, 1 running: ") and f"%) + {popsize} under way, " in line
+    assert "(as measured before)" not in line
+    stopped = study_status(root, plan, now=t + 1)                      # however fresh
+    assert stopped["chains_running"] == 0 and stopped["eta_s"] == pytest.approx(remaining / rate)
+    old = progress_line(stopped)
+    assert old.startswith("chains 1/4 done, 0 running") and "(as measured before)" in old
+    assert "under way, walking" not in old
+    assert line.split(" | ")[1:] == old.split(" | ")[1:]              # products: no lock, no time
     # without a plan: the chain folders found, the ones not started unknown
     found = study_status(root, None, now=t + 1)
     assert sorted(found["chains"]) == ["normal/chains/seed1_down", "normal/chains/seed1_up"]
-    assert progress_line(found).startswith("chains 1/2 done, 1 running: "
+    assert progress_line(found).startswith("chains 1/2 done, 0 running: "
                                            f"{e['normal/chains/seed1_up']['done'] + e['normal/chains/seed1_down']['done']}/")
+
+
+def test_a_lock_of_another_host_falls_back_on_the_logs_age(partly, tmp_path):
+    """A lock file whose holder names another host (a chain run over NFS) is not in this host's
+    table of locks: the chain counts as running while its logs grew within RUNNING_WINDOW s."""
+    import shutil
+    from reflexlib.progress import RUNNING_WINDOW, lock_held
+    root = tmp_path / "results"
+    shutil.copytree(partly[0], root)
+    folder = root / "normal" / "chains" / "seed1_down"
+    (folder / "lock").write_text("pid 1 on another-host.example since 2026-12-21 10:00:00\n")
+    assert lock_held(folder) is None
+    t = (folder / "convergence.csv").stat().st_mtime
+    assert study_status(root, now=t + 1)["chains_running"] == 1
+    assert study_status(root, now=t + RUNNING_WINDOW + 1)["chains_running"] == 0
+    (folder / "lock").write_text(f"pid 1 on {os.uname().nodename} since 2026-12-21 10:00:00\n")
+    assert lock_held(folder) is False and study_status(root, now=t + 1)["chains_running"] == 0
+
+
+def test_a_chain_counts_as_running_from_its_start(partly, tmp_path):
+    """From the moment its run begins: while the run checks the physics, before it takes its lock
+    (its settings line in chain.log, written since the plan), the chain is starting and counts
+    as running; from its lock on, running with its first generation's trials under way, before
+    any generation is logged (the smoke study's first minute looked stuck at '0 running')."""
+    import shutil
+    root = tmp_path / "results"
+    shutil.copytree(partly[0], root)
+    folder, settings = partly[1]["other_cost/chains/seed1_up"]
+    folder = root / "other_cost" / "chains" / "seed1_up"
+    folder.mkdir(parents=True)
+    (folder / "chain.log").write_text(f"{settings.trials} trials: {settings}\n")
+    st = study_status(root)
+    assert st["chains_running"] == 1 and st["chains"]["other_cost/chains/seed1_up"]["label"] == "starting"
+    assert [l for l in status(root) if l.startswith("other_cost/chains/seed1_up ")][0].split()[1] == "starting:"
+    (folder / "settings.json").write_text(json.dumps(settings.identity()))
+    with held(folder):
+        (folder / "chain.log").write_text((folder / "chain.log").read_text()
+                                          + "run on host: some CPU, 2 CPUs, numpy's OpenBLAS x kernels, "
+                                          "started 2026-12-21 10:00 UTC\n")
+        st = study_status(root)
+        line = progress_line(st)
+    assert st["chains_running"] == 1 and st["trials_under_way"] == settings.popsize
+    assert st["chains"]["other_cost/chains/seed1_up"]["label"] == "running"
+    assert f"1 running: {st['trials_done']}/{st['trials']} trials" in line
+    assert f" + {settings.popsize} under way, " in line
+    st = study_status(root)                     # the run ended before its first generation
+    assert st["chains_running"] == 0 and st["chains"]["other_cost/chains/seed1_up"]["label"] == "stopped"
+
+
+def _chain_with_runs(out: Path, runs) -> None:
+    """A chain folder of two targets × 300 generations of 20 trials whose chain.log holds
+    ``runs``, each (start or None, generation it resumed at or None, seconds of each of its
+    generations), and convergence.csv their generations at target 1.3."""
+    out.mkdir(parents=True)
+    (out / "settings.json").write_text(json.dumps(dict(popsize=20, generations=300, targets=[1.3, 1.4],
+                                                       chain="up", seed=1)))
+    log, seconds = [], []
+    for start, resumed, secs in runs:
+        log.append("12000 trials: ChainSettings(targets=(1.3, 1.4), ...)")
+        log.append("run on host: some CPU, 2 CPUs, numpy's OpenBLAS x kernels"
+                   + (f", started {start} UTC" if start else ""))
+        if resumed is not None:
+            log.append(f"resumed at target 0 (1.300 m/s), generation {resumed}")
+        seconds += secs
+    (out / "chain.log").write_text("\n".join(log) + "\n")
+    pd.DataFrame(dict(target=1.3, generation=range(len(seconds)), walking=0.5, steps=1000, injected=0,
+                      seconds=seconds)).to_csv(out / "convergence.csv", index=False)
+
+
+def test_status_times_come_from_the_chains_records(tmp_path):
+    """When a chain's last generation ended is its last run's start (its `run on ..., started`
+    line) plus the seconds of that run's generations: the same whatever the files' dates (a
+    clone dates them by their commit, a copy by the copy); a run that logged no start says so."""
+    from reflexlib.progress import last_generation_time
+    out = tmp_path / "results" / "normal" / "chains" / "seed1_up"
+    _chain_with_runs(out, [("2026-12-21 10:00", None, [30.0] * 10), ("2026-12-21 12:00", 10, [60.0] * 10)])
+    end = time.mktime(time.strptime("2026-12-21 12:10", "%Y-%m-%d %H:%M")) - time.timezone
+    assert last_generation_time(out) == pytest.approx(end)
+    for t in (time.time(), 86400.0):                     # dated now (a fresh clone), or long ago
+        for f in out.iterdir():
+            os.utime(f, (t, t))
+        said = [l for l in status(tmp_path / "results") if l.startswith("normal/chains/seed1_up ")]
+        assert said[0].split()[1] == "stopped", said
+        assert ", last generation 2026-12-21 12:10 UTC, about " in said[0], said
+    old = tmp_path / "old" / "normal" / "chains" / "seed1_up"
+    _chain_with_runs(old, [(None, None, [30.0] * 10)])
+    assert last_generation_time(old) is None
+    assert "last generation: time not recorded" in " ".join(status(tmp_path / "old"))
+
+
+def test_status_lists_every_chain_of_the_study(partly, tmp_path):
+    """Every chain of the study is listed with its state, not only the chain jobs of the last
+    run's plan: the plan's other chains of the study (finished before, or left out of the run's
+    targets) and the chain folders of its conditions that no plan names, after the jobs, and
+    out of the study line's totals."""
+    import shutil
+    root = tmp_path / "results"
+    shutil.copytree(partly[0], root)
+    chains = partly[1]
+    jobs = {n: (root / n, s.trials) for n, (_, s) in chains.items() if n.startswith("other_cost/")}
+    write_plan(root, jobs, {}, {n: (root / n, s.trials) for n, (_, s) in chains.items()})
+    shutil.copytree(root / "normal" / "chains" / "seed1_down", root / "normal" / "chains" / "seed9_down")
+    lines = status(root)
+    heads = [l.split()[:2] for l in lines if l and not l.startswith(" ") and "/chains/" in l.split()[0]]
+    assert heads == [["other_cost/chains/seed1_up", "not"], ["other_cost/chains/seed1_down", "not"],
+                     ["normal/chains/seed1_down", "stopped"], ["normal/chains/seed1_up", "done"],
+                     ["normal/chains/seed9_down", "stopped"]], lines
+    assert any(l.startswith("the study's chains that are no job of this run's plan") for l in lines)
+    assert "every chain: 5, 1 done, 2 stopped, 2 not started" in lines
+    study = [l for l in lines if l.startswith("study: ")][0]
+    assert study.startswith(f"study: chains 0/2 done, 0 running: 0/{sum(t for _, t in jobs.values())} trials")
 
 
 def test_reporter_prints_at_start_and_at_stop_once(partly):
@@ -181,7 +329,9 @@ def test_workflow_prints_progress_but_not_in_a_dry_run(snakemake, tmp_path):  # 
     assert f"chains 1/1 done, 0 running: {n}/{n} trials (100%), walking " in study[1]
     assert study[1].endswith(", all trials done")
     assert any(f"{tmp_path}/logs/chain_<condition>_seed<S>_<direction>.log" in l for l in out)
-    assert list(json.loads((tmp_path / PLAN).read_text())["chains"]) == ["normal/chains/seed1_up"]
+    plan = json.loads((tmp_path / PLAN).read_text())
+    assert list(plan["chains"]) == ["normal/chains/seed1_up"]
+    assert sorted(plan["study_chains"]) == sorted(f"{c}/chains/seed1_{d}" for c, d in STUDY)
 
 
 def test_a_run_without_chains_says_so(tmp_path):
