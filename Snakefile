@@ -11,11 +11,16 @@ import sys
 
 from snakemake.utils import min_version, validate
 
+from reflexlib.study import check_config
+
 min_version("9.0")
 
 configfile: "config.yaml"
 
 
+# a misspelled key or a bad value: named in a few lines, with its place and the keys allowed
+# there (reflexlib.study.check_config); then Snakemake's validation fills in the defaults
+check_config(config, "workflow/schemas/config.schema.yaml", root=workflow.basedir)
 validate(config, "workflow/schemas/config.schema.yaml")
 # settings of the execution, not of the study: out of config (and so out of results/config.json,
 # which reflexlib.checkout compares), so that changing them reruns no job

@@ -23,6 +23,7 @@ from .start import StartSettings
 from .trial import Setup
 
 __all__ = ["Condition", "ReplacedChain", "condition", "body_from_config", "families", "format_A",
+           "check_config", "config_errors", "CONFIG_SCHEMA",
            "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "read_replaced", "replaced_chains", "start_of"]
 
 #: Gait families of one dataset: the A series (Fig 10), the 56 single substitutions (Figs 11–12),
@@ -285,3 +286,71 @@ def families(cond: Condition, modulators: dict) -> dict:
         "all": top,
     }
     return out
+
+
+#: the schema every config is checked against (its keys, types, bounds and defaults)
+CONFIG_SCHEMA = "workflow/schemas/config.schema.yaml"
+
+
+def _where(path) -> str:
+    """A place in the config as written: ``conditions.normal.chains``, ``transitions.pairs[0]``."""
+    out = ""
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out
+
+
+def _unknown_keys(error) -> list[str]:
+    """A schema error's lines for keys its schema does not allow there (``additionalProperties:
+    false``): the key with its path, a close match, and the keys allowed there, from the schema."""
+    import difflib
+    import textwrap
+    allowed = list(error.schema.get("properties", {}))
+    where = _where(error.absolute_path)
+    lines = []
+    for key in [k for k in error.instance if k not in allowed]:
+        close = difflib.get_close_matches(str(key), allowed, n=1)
+        hint = f" (did you mean {close[0]}?)" if close else ""
+        lines.append(f"unknown key {_where([*error.absolute_path, key])}{hint}")
+    there = f"under {where}" if where else "at the top level"
+    lines += textwrap.wrap(f"keys allowed {there}: {', '.join(allowed)}", 100,
+                           subsequent_indent="  ")
+    return lines
+
+
+def _error_lines(error) -> list[str]:
+    """One schema error in a few lines: an unknown key as :func:`_unknown_keys` says it; of the
+    alternatives of a ``oneOf``/``anyOf``, the most telling one's; else where it is and what."""
+    from jsonschema.exceptions import best_match
+    if error.validator == "additionalProperties" and error.schema.get("additionalProperties") is False:
+        return _unknown_keys(error)
+    if error.context:
+        unknown = [e for e in error.context if e.validator == "additionalProperties"]
+        if unknown or isinstance(error.instance, (dict, list)):
+            return _error_lines(unknown[0] if unknown else best_match(error.context))
+        # a value none of the alternatives takes: each alternative's word on it
+        why = "; ".join(dict.fromkeys(e.message for e in error.context))
+        return [f"{_where(error.absolute_path) or 'the config'}: {error.message} ({why})"]
+    message = error.message if len(error.message) <= 200 else error.message[:197] + "..."
+    return [f"{_where(error.absolute_path) or 'the config'}: {message}"]
+
+
+def config_errors(config: dict, schema: dict) -> list[str]:
+    """What is wrong with ``config`` by ``schema`` (the config's JSON schema, the source of every
+    allowed key), in a few lines per error, in the config's order of places; [] when nothing."""
+    from jsonschema import Draft202012Validator
+    errors = sorted(Draft202012Validator(schema).iter_errors(config),
+                    key=lambda e: [str(p) for p in e.absolute_path])
+    return [line for e in errors for line in _error_lines(e)]
+
+
+def check_config(config: dict, schema_path=CONFIG_SCHEMA, root=None) -> None:
+    """Raise ValueError naming what is wrong with ``config`` by the schema at ``schema_path``
+    (relative to ``root``, default the repository's; :func:`config_errors`), before Snakemake's
+    own validation, which says it with the whole schema and config printed."""
+    import yaml
+    schema = yaml.safe_load(resolve(schema_path, root).read_text())
+    lines = config_errors(config, schema)
+    if lines:
+        raise ValueError("config (checked against " + str(schema_path) + "):\n  "
+                         + "\n  ".join(lines))

@@ -124,9 +124,9 @@ def test_a_start_not_found_stops_its_condition(snakemake, tmp_path):
 
 
 @pytest.mark.parametrize("text, names", [
-    ("conditions:\n  normal:\n    generation: 10\n", "generation"),
+    ("conditions:\n  normal:\n    generation: 10\n", "unknown key conditions.normal.generation (did you mean generations?)"),
     ("conditions:\n  normal:\n    generations: -5\n", "generations"),
-    ("conditions:\n  normal:\n    A: [1, 0.5]\n", "'A'"),
+    ("conditions:\n  normal:\n    A: [1, 0.5]\n", "conditions.normal.A[1]: 0.5 is less than the minimum of 1"),
     ("run: [normal, tall]\n", "tall"),
     ("workers: 0\n", "workers"),
     ("conditions:\n  normal:\n    gait_targets: [0, 1.0, 1.2]\n", "gait_targets"),
@@ -146,6 +146,48 @@ def test_bad_config_fails_before_any_job(snakemake, tmp_path, text, names):
     assert r.returncode != 0
     assert names in r.stdout + r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def schema_keys(*path) -> list:
+    """The keys the config schema allows at ``path`` (its properties there), in its order."""
+    import yaml
+    node = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    for p in path:
+        node = node[p]
+    return list(node["properties"])
+
+
+def test_a_misspelled_key_is_named_with_its_place_and_the_keys_allowed_there(snakemake, tmp_path):
+    """A misspelled key stops the plan in a few lines: the key with its path, the close match,
+    and the keys the schema (their one source) allows there; not Snakemake's print of the whole
+    schema and config."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("conditions:\n  normal:\n    sigam0: 0.2\n")
+    r = snakemake("-n", "--cores", "2", "--configfile", str(bad), "--config", f"results={tmp_path}/out")
+    out = r.stdout + r.stderr
+    assert r.returncode != 0 and not (tmp_path / "out").exists()
+    assert "unknown key conditions.normal.sigam0 (did you mean sigma0?)" in out, out
+    allowed = ", ".join(schema_keys("$defs", "condition"))
+    assert f"keys allowed under conditions.normal: {allowed}" in " ".join(out.split()), out
+    assert len(out.splitlines()) <= 12 and "Failed validating" not in out, out
+
+
+def test_config_errors_in_a_few_lines_each():
+    """reflexlib.study.config_errors: nothing for a valid config; an unknown key at the top, in
+    a condition, inside one of a key's alternatives (a body's) and a bad value, each said with
+    its place."""
+    import yaml
+    from reflexlib.study import config_errors
+    schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    good = {"run": ["normal"], "conditions": {"normal": {"seeds": [1]}}}
+    assert config_errors(good, schema) == []
+    top = config_errors({**good, "gait_protcol": {}}, schema)
+    assert top[0] == "unknown key gait_protcol (did you mean gait_protocol?)"
+    assert " ".join(top[1:]).replace("   ", " ") == "keys allowed at the top level: " + ", ".join(schema_keys())
+    body = config_errors({"run": ["normal"], "conditions": {"normal": {"body": {"scael": 0.9}}}}, schema)
+    assert body[0] == "unknown key conditions.normal.body.scael (did you mean scale?)", body
+    value = config_errors({"run": ["normal"], "conditions": {"normal": {"popsize": 2}}}, schema)
+    assert value == ["conditions.normal.popsize: 2 is less than the minimum of 3"]
 
 
 @pytest.mark.parametrize("results", ['""', '" "', "/"])
