@@ -10,7 +10,7 @@ import math
 import sys
 import time
 
-#: The speeds the paper's chains target (protocol.md §1); a walk outside them gets a note.
+#: The speeds the paper's chains target (docs/protocol.md §1); a walk outside them gets a note.
 PUBLISHED_SPAN = (0.4, 2.0)
 
 
@@ -50,7 +50,7 @@ def _parameter_csv(path):
 def _fell(reason, steps: int, unfinished: str = "") -> str:
     """How a run ended, as walk and gait print it: ``fell=REASON`` (a name of
     :data:`reflexlib.sim.FALL_REASONS`, None when it did not fall) with what the reason means and
-    when (objective.md, "One evaluation trial"). ``unfinished`` says why a run that did not fall
+    when (docs/objective.md, "One evaluation trial"). ``unfinished`` says why a run that did not fall
     failed all the same (a gait that ran out of control steps)."""
     from .sim import CONTROL_DT, STOP_SPEED, STOP_WINDOW
     if reason is None:
@@ -111,7 +111,7 @@ def cmd_chain(args) -> int:
 
 
 def cmd_gait(args) -> int:
-    """Generated gaits (protocol.md §3) of a modulator CSV: one line per target, how it ended, and
+    """Generated gaits (docs/protocol.md §3) of a modulator CSV: one line per target, how it ended, and
     a one-line warning for a target outside the speed span of the modulator's data."""
     import warnings
     from .gait import GaitProtocol, generated_gait

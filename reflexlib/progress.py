@@ -1,7 +1,7 @@
 """The whole study's progress from its files: what ``reflexlib status`` prints and the summary
 line the workflow prints on the terminal while it runs.
 
-A study is the chains of protocol.md §1 (condition x seed x direction), then the datasets,
+A study is the chains of docs/protocol.md §1 (condition x seed x direction), then the datasets,
 modulators (§2), gait tables (§3-§4), notebooks and the report. The workflow writes its plan
 (:func:`write_plan`: every chain job with its planned trials, every chain of the study, and every
 product, as paths relative to the results folder) when it starts; :func:`study_status` reads

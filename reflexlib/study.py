@@ -5,7 +5,7 @@ by a preset of :data:`reflexlib.trial.PRESETS` (body, start vector, delays, cost
 ``body``, ``start``, ``delay_factor`` or ``cost`` override them), seeds, chain targets,
 generations, λ, A values, gait targets and the ∫CoT speed range; :func:`condition` turns one of them into plain objects the
 workflow's scripts pass to :mod:`reflexlib.search`, :mod:`reflexlib.pwls` and
-:mod:`reflexlib.gait`. The four of the paper are the defaults (protocol.md §4, Fig 18).
+:mod:`reflexlib.gait`. The four of the paper are the defaults (docs/protocol.md §4, Fig 18).
 """
 from __future__ import annotations
 
@@ -109,7 +109,7 @@ class Condition:
         return int(dataset)
 
     def chain_folders(self, dataset: int) -> dict:
-        """``{direction: folder name}`` of the chains dataset ``dataset`` merges (protocol.md §1)."""
+        """``{direction: folder name}`` of the chains dataset ``dataset`` merges (docs/protocol.md §1)."""
         return {d: f"seed{self.chain_seed(dataset, d)}_{d}" for d in ("up", "down")}
 
     def chain_settings(self, seed: int, direction: str) -> ChainSettings:
@@ -130,7 +130,7 @@ class Condition:
         return StartSettings(setup=self.setup, target=target, **self.start_search)
 
 
-#: The paper's start vectors by (body, delays) (controller.md); "auto" takes them.
+#: The paper's start vectors by (body, delays) (docs/controller.md); "auto" takes them.
 PAPER_STARTS = {("normal", DELAYS): "normal", ("short", DELAYS): "short_body",
                 ("normal", tuple(2 * k for k in DELAYS)): "double_delay"}
 
