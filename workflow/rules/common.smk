@@ -40,6 +40,12 @@ def seeds(cond):
     return COND[cond].seeds
 
 
+def swaps_run():
+    """Whether the chain-swap check runs (figures.smk): the figure condition has
+    datasets of its own, more than one."""
+    return FIG in SEARCHED and len(seeds(FIG)) > 1
+
+
 def chain_summary(cond, dataset, direction):
     """The summary.json of dataset ``dataset``'s ``direction`` chain (its replacement's where the
     record <condition>/chains/replaced.json replaces it: reflexlib.study.Condition.chain_folders)."""

@@ -115,11 +115,6 @@ rule figure_traces:
         "../scripts/figure_traces.py"
 
 
-def swaps_run():
-    """Whether rule chain_swaps runs: the figure condition has datasets of its own, more than one."""
-    return FIG in SEARCHED and len(seeds(FIG)) > 1
-
-
 #: the chain-swap check's tables (rule chain_swaps), when it runs
 SWAP_TABLES = [f"{TABS}/{n}.csv" for n in ("chain_swaps", "samples_by_target", "samples_by_speed")]
 
