@@ -1,4 +1,4 @@
-"""Does the published engine carry a covariance of another scale into the next target? (issue 12)
+"""Does the published engine carry a covariance of another scale into the next target?
 
     pip install cmaes==0.8.2        # CyberAgent's cmaes, the published run's engine (not a dependency)
     python benchmarks/engine_carry_over.py [--generations 300] [--seeds 3] [--noise 1.0]

@@ -1,4 +1,4 @@
-"""The study's physics-floor efficiency (issue 12): the time MuJoCo alone needs for the control
+"""The study's physics-floor efficiency: the time MuJoCo alone needs for the control
 steps the chains simulated, over the wall time the chains took.
 
     python benchmarks/study_efficiency.py results [--cores 2] [--repeats 5] [--json FILE]

@@ -1,4 +1,4 @@
-"""What a chain's search meets at a target change (issue 12: seed 1 down lost walking at 0.8 m/s).
+"""What a chain's search meets at a target change (seed 1 down of the normal condition lost walking at 0.8 m/s).
 
     python benchmarks/transition_replay.py --chain seed1_down --commit 3ae0240 [--draws 100]
         [--json FILE]

@@ -1,4 +1,4 @@
-"""The datasets' tables of notebook 01 (Fig 6, S1; issue 12, "Measured, not extrapolated").
+"""The datasets' tables of notebook 01 (Fig 6, S1: measured, not extrapolated).
 
 A dataset is the walking samples of the two CMA-ES chains of one seed (docs/protocol.md §1); each
 chain's ``convergence.csv`` has one row per target and generation, with the control steps it
@@ -83,7 +83,7 @@ BY_TARGET_COLUMNS = ["condition", "dataset", "chain", "target", "generations", "
 
 
 def physics_floor_efficiency(steps, c_step, wall, cores):
-    """The physics-floor efficiency (issue 12): the time MuJoCo alone needs for the control steps
+    """The physics-floor efficiency: the time MuJoCo alone needs for the control steps
     simulated over the core-seconds they took,
 
         efficiency = steps × c_step / (wall × cores),

@@ -92,8 +92,8 @@ DATASET_COLUMNS = (list(P.NAMES) + ["speed", "cot", "cost", "distance", "target"
 #: The dataset's column types: the parameters and measures float64, three integers, two names.
 DATASET_DTYPES = {c: "int64" if c in ("generation", "index", "seed")
                   else "str" if c in ("chain", "condition") else "float64" for c in DATASET_COLUMNS}
-#: 4: rejection sampling without pycma's bound transform (3 of issue 10), and the checkpoint
-#: records its parts' hashes and the physics fingerprint of the code (3 of issue 11).
+#: 4: rejection sampling without pycma's bound transform (docs/protocol.md §1, "How the published run sampled"), and the checkpoint
+#: records its parts' hashes and the physics fingerprint of the code.
 CHECKPOINT_VERSION = 4
 #: Generations in a row without a walking trial after which `reflexlib status` says a chain has
 #: lost walking (seed 1 down of the normal study: none of 300 at 0.8 m/s; the slowest recovery

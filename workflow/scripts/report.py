@@ -147,7 +147,7 @@ def per_target_table(wt) -> pd.DataFrame | None:
     wt = wt[wt["condition"] == NORMAL]
     out = wt.set_index(["chain", "target", "dataset"])["walking_fraction"].unstack("dataset")
     out.columns = [f"dataset {c}" for c in out.columns]
-    if "published_walking_fraction" in wt:          # (tables of notebook 01 before issue 12)
+    if "published_walking_fraction" in wt:          # (tables of notebook 01 with the published columns)
         out["published"] = wt.groupby(["chain", "target"])["published_walking_fraction"].first()
     return out.reset_index()
 
@@ -204,7 +204,7 @@ s += ["## Fig 6 — the datasets\n",
 if HAS_DATASETS:
     s += ["Samples (`tables/dataset_summary.csv`; walking fraction of the counted trials of the "
           "finished targets):\n", md(ds, cols=DS_SAMPLES),
-          "Time (issue 12, \"Measured, not extrapolated\"): control steps and seconds of both "
+          "Time (measured, not extrapolated): control steps and seconds of both "
           "chains; per machine (CPU), the 2-core wall equivalent is the dataset's share of the "
           "study's trials there × the study's wall there (its longest chain), summed; efficiency = "
           "Σ control steps × that CPU's bare step cost (median of `benchmarks/study_efficiency*.json`) "
