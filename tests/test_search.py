@@ -465,9 +465,10 @@ def test_status_of_a_stopped_and_of_a_finished_chain(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
-    assert any(l.startswith("normal/chains/seed4_up") and "running or stopped" in l and "24/36" in l
+    # no process holds the chain's lock: the command says it is stopped, not running (/proc/locks)
+    assert any(l.startswith("normal/chains/seed4_up") and l.split()[1] == "stopped" and "24/36" in l
                for l in lines), r.stdout
-    assert any(l.startswith("normal/chains/seed5_down") and "complete" in l for l in lines), r.stdout
+    assert any(l.startswith("normal/chains/seed5_down") and l.split()[1] == "done" for l in lines), r.stdout
     assert "1.30 m/s:   3 generations" in r.stdout
     assert subprocess.run([sys.executable, "-m", "reflexlib", "status", str(tmp_path / "none")],
                           capture_output=True, text=True).returncode == 2

@@ -24,6 +24,7 @@ import pytest
 from reflexlib.datasets import WALL_TIME_COLUMNS
 
 import slurm_cluster
+from job_logs import failed_job_logs
 
 pytestmark = pytest.mark.slurm
 
@@ -153,10 +154,11 @@ def test_the_smoke_study_through_slurm_equals_a_local_run(cluster, tmp_path_fact
     args = ["--configfile", "profiles/smoke.yaml"]
 
     r_local, t_local = snakemake(local, "--cores", "2", *args)
-    assert r_local.returncode == 0, (r_local.stdout + r_local.stderr)[-5000:]
+    assert r_local.returncode == 0, ((r_local.stdout + r_local.stderr)[-5000:]
+                                     + failed_job_logs(local, r_local.stdout + r_local.stderr))
     before = {j["JobID"] for j in cluster.sacct("JobID")}
     r, t_slurm = snakemake(remote, *through_slurm(cluster), *args, env=cluster.env)
-    assert r.returncode == 0, (r.stdout + r.stderr)[-5000:]
+    assert r.returncode == 0, (r.stdout + r.stderr)[-5000:] + failed_job_logs(remote, r.stdout + r.stderr)
     print(f"\nsmoke study: local --cores 2 {t_local:.0f} s, through SLURM {t_slurm:.0f} s "
           f"(ratio {t_slurm / t_local:.2f})")
 

@@ -16,6 +16,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from job_logs import failed_job_logs
+
 from reflexlib import claims
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -205,7 +207,7 @@ def test_smoke_run_end_to_end(snakemake, tmp_path):
     out = tmp_path / "smoke; run"
     r = snakemake("--cores", "2", "--configfile", "profiles/smoke.yaml", "--config", f"results={out}",
                   timeout=1500)
-    assert r.returncode == 0, (r.stdout + r.stderr)[-5000:]
+    assert r.returncode == 0, (r.stdout + r.stderr)[-5000:] + failed_job_logs(ROOT, r.stdout + r.stderr)
     report = (out / "REPORT.md").read_text()
     assert "Fig 10" in report and "Fig 18" in report
     # the smoke datasets reach about 1.2 m/s; the gait target 1.3 lies outside: said in the report
