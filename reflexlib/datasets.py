@@ -47,7 +47,7 @@ import numpy as np
 import pandas as pd
 
 from .claims import PAPER_PER_TARGET
-from .search import read_part
+from .search import read_dataset, read_part
 
 __all__ = ["EFFICIENCY_JSON", "MACHINES_JSON", "PUBLISHED_CONDITION", "physics_floor_efficiency",
            "read_measurements", "floors_by_cpu", "chain_runs", "load_dataset", "published_by_target",
@@ -167,19 +167,21 @@ def _runs_of_rows(runs: list[dict], n: int) -> tuple[np.ndarray, list]:
 
 
 def load_dataset(results, cond: str, seed: int, folders: dict | None = None):
-    """``(samples, known)``: the merged dataset ``<cond>/datasets/seed<seed>.parquet`` with
-    ``known`` None (every logged target's samples are in it), or, for a study in progress, the
-    finished parts of its two chains (``folders`` {direction: chain folder name},
-    :meth:`reflexlib.study.Condition.chain_folders`; default ``seed<seed>_<direction>``) with
-    ``known`` the set of ``(chain, target)`` they hold; ``(None, set())`` when there is neither."""
+    """``(samples, known)`` of one dataset, read from its two chains (``folders`` {direction:
+    chain folder name}, :meth:`reflexlib.study.Condition.chain_folders`; default
+    ``seed<seed>_<direction>``), where its rows are stored once: ``known`` None when both chains
+    are finished (every logged target's samples are in it, :func:`reflexlib.search.read_dataset`),
+    else, for a study in progress, the finished parts so far and ``known`` the set of
+    ``(chain, target)`` they hold; ``(None, set())`` when there is neither. The merged
+    ``<cond>/datasets/seed<seed>.parquet`` (rule dataset) is a working copy and is not read."""
     R = Path(results) / cond
-    merged = R / "datasets" / f"seed{seed}.parquet"
-    if merged.exists():
-        return pd.read_parquet(merged), None
     folders = folders or {d: f"seed{seed}_{d}" for d in CHAINS}
+    chains = [R / "chains" / folders[d] for d in CHAINS]
+    if all((c / "summary.json").exists() for c in chains):
+        return read_dataset(*chains), None
     frames, known = [], set()
-    for d in CHAINS:
-        for part in sorted((R / "chains" / folders[d] / "parts").glob("*_target_*.parquet")):
+    for d, c in zip(CHAINS, chains):
+        for part in sorted((c / "parts").glob("*_target_*.parquet")):
             frames.append(read_part(part))
             known.add((d, round(float(part.stem.split("_target_")[1]), 3)))
     return (pd.concat(frames, ignore_index=True) if frames else None), known

@@ -88,15 +88,15 @@ def job_counts(plan: str) -> dict:
 
 def test_normal_profile_plans_the_normal_condition_alone(tmp_path):
     """profiles/normal.yaml (docs/study.md, "The paper-scale study, across sessions") plans the
-    normal condition's 6 chains, 3 datasets and 15 modulators to the report, and no robustness
-    chain."""
+    normal condition's 6 chains and 15 modulators to the report (no merge: the fits and the
+    notebooks read the chains' parts), and no robustness chain."""
     r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--quiet", "rules",
                         "--configfile", "profiles/normal.yaml", "--config", f"results={tmp_path / 'r'}"],
                        cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     plan = r.stdout + r.stderr
     jobs = job_counts(plan)
-    assert (jobs["chain"], jobs["dataset"], jobs["modulator"]) == (6, 3, 15), plan
+    assert (jobs["chain"], jobs["modulator"]) == (6, 15) and "dataset" not in jobs, plan
     assert jobs["report"] == 1 and "start" not in jobs, plan
     assert "profiles/normal.yaml" in (ROOT / "README.md").read_text()
 
@@ -119,7 +119,11 @@ def test_a_replaced_chain_is_planned_in_its_dataset(tmp_path):
     r = plan()
     assert r.returncode == 0, r.stdout + r.stderr
     jobs = job_counts(r.stdout)
-    assert (jobs["chain"], jobs["dataset"]) == (7, 3), r.stdout
+    assert jobs["chain"] == 7 and "dataset" not in jobs, r.stdout
+    r = plan("datasets")                          # the merged copies, on request: 3, from 6 chains
+    assert r.returncode == 0, r.stdout + r.stderr
+    jobs = job_counts(r.stdout)
+    assert (jobs["chain"], jobs["dataset"]) == (6, 3), r.stdout
     # docs/study.md's study command: rule chains is the datasets' chains alone (not the lost one)
     r = plan("chains")
     assert r.returncode == 0, r.stdout + r.stderr

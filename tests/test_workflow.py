@@ -396,10 +396,10 @@ def test_a_fresh_clone_plans_the_work_not_done_whatever_ran_first(tmp_path):
     """The default run in git holds the normal condition's chains and its analysis (made with
     profiles/normal.yaml) and the robustness chains as far as they ran. A fresh clone's dry run
     of the README's main command (config.yaml), run first, plans the unfinished chains and what
-    follows from them, and nothing the normal condition has done: no normal chain, modulator,
-    gait table, figure trace or transition table (Snakemake has no records in a clone: the
-    dates of reflexlib.checkout decide, and the modulators fit the chains' parts, not the
-    merged working copy, which a clone makes again only for the notebooks that read it). The
+    follows from them, and nothing the normal condition has done: no normal chain, merge,
+    modulator, gait table, figure trace or transition table (Snakemake has no records in a clone:
+    the dates of reflexlib.checkout decide; the fits and the notebooks read the chains' parts,
+    not the merged working copy, which is not committed and which nothing in the plan needs). The
     same command after the normal and the published profiles ran first plans the same jobs, and
     those profiles plan nothing."""
     first = clone_of_the_study(tmp_path, "first")
@@ -415,7 +415,7 @@ def test_a_fresh_clone_plans_the_work_not_done_whatever_ran_first(tmp_path):
     chains = sorted(o for r, o in plan if r == "chain")
     assert chains == unfinished and not any(c.startswith("results/normal/") for c in chains), chains
     normal = sorted(o for r, o in plan if o and o.startswith("results/normal/"))
-    assert all(o.startswith("results/normal/datasets/") for o in normal), normal
+    assert normal == [] and "dataset" not in counts, (normal, counts)     # no merge either
     assert counts.get("config_snapshot") == 1 and counts.get("report") == 1, counts
     assert "Code has changed" not in out, out[-3000:]
 

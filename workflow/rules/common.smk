@@ -68,9 +68,9 @@ def A_values(cond):
 def get_modulator_source(cond, seed, A):
     """A modulator's input: the given CSV of a condition with given modulators, else its
     dataset's two chains (their summary.json files; the fit reads the rows from their parts, as
-    the merge does). Not the merged working copy, which is not committed: a fresh clone makes it
-    again for the notebooks that read it, and a fit of it would then be made again too, with
-    every gait table after it. A given CSV (the paper's published files, outside the checkout)
+    the notebooks do). Not the merged working copy, which is not committed: a fresh clone would
+    make it again, and a fit of it would then be made again too, with every gait table after
+    it. A given CSV (the paper's published files, outside the checkout)
     is dated by its download, not by what it holds: its date is not a reason to rerun
     (ancient); another file named is."""
     given = COND[cond].modulators

@@ -54,8 +54,16 @@ rule dataset:
         "../scripts/merge.py"
 
 
+rule datasets:
+    """Each dataset of the conditions run as one Parquet file (rule dataset; a git-ignored working
+    copy, made on request: `snakemake datasets`). Nothing else reads it: the fits and the
+    notebooks read the rows from the chains' parts, where they are stored once."""
+    input:
+        [f"{R}/{c}/datasets/seed{s}.parquet" for c in SEARCHED for s in seeds(c)],
+
+
 rule chains:
     """Every chain of the conditions run (the study's compute, resumable from git): the
-    study command of docs/study.md; `snakemake --cores 2` reaches them through the datasets anyway."""
+    study command of docs/study.md; `snakemake --cores 2` reaches them through the modulators anyway."""
     input:
         [p for c in SEARCHED for p in chain_summaries(c)],

@@ -46,9 +46,10 @@ rule config_snapshot:
 rule nb_dataset:
     input:
         cfg=f"{R}/config.json",
-        data=lambda w: [f"{R}/{c}/datasets/seed{s}.parquet" for c in SEARCHED for s in seeds(c)],
-        # each chain's summary.json: written after its convergence.csv, which the notebook reads
-        # (the chains replaced too: their logs are the record of the loss, and their seconds the study's)
+        # each chain's summary.json: written after its convergence.csv and its parts, which the
+        # notebook reads (the datasets' rows are read from the parts, not from the merged working
+        # copy, so a fresh clone makes no merge; the chains replaced too: their logs are the
+        # record of the loss, and their seconds the study's)
         chains=lambda w: [p for c in SEARCHED for p in chain_summaries(c, lost=True)],
         # the committed step-cost measurements of the efficiency column (one per window measured,
         # named by date and CPU) and the record of the chains' early runs' CPUs, where there are
@@ -74,7 +75,8 @@ rule nb_dataset:
 rule nb_pwls:
     input:
         cfg=f"{R}/config.json",
-        data=lambda w: [f"{R}/{FIG}/datasets/seed{seeds(FIG)[0]}.parquet"] if FIG in SEARCHED else [],
+        # the dataset's chains (its rows are read from their parts)
+        data=lambda w: [chain_summary(FIG, seeds(FIG)[0], d) for d in ("up", "down")] if FIG in SEARCHED else [],
         mods=lambda w: [get_modulator(FIG, seeds(FIG)[0], a) for a in A_values(FIG)],
     output:
         nb=f"{NB}/02_pwls.ipynb",
