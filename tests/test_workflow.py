@@ -337,7 +337,8 @@ def dry_run(repo: Path, *args) -> tuple[dict, str]:
 
 def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     """results/published is committed up to date: a fresh clone's dry run plans nothing
-    (reflexlib.checkout), and a real change there (a script edited) still reruns its jobs."""
+    (reflexlib.checkout), and a real change there (a script or a notebook edited, a config file)
+    still reruns its jobs."""
     repo = fresh_clone(tmp_path)
     published = ("--configfile", "profiles/published.yaml")
 
@@ -350,6 +351,11 @@ def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     assert "gaits" not in counts and "figure_traces" not in counts, counts
     script.write_text(script.read_text()[:-1])
     os.utime(script, (0, 0))                                        # as it was: older than the run
+    nb = repo / "notebooks" / "04_cot.ipynb"                        # an edited notebook: its figures
+    nb.write_text(nb.read_text() + "\n")
+    counts, out = dry_run(repo, *published)
+    assert counts.get("nb_cot") == 1 and counts.get("report") == 1 and "nb_gaits" not in counts, counts
+    os.utime(nb, (0, 0))
     profile = repo / "profiles" / "published.yaml"                  # an edited config file
     profile.write_text(profile.read_text() + "# edited\n")
     counts, out = dry_run(repo, *published)

@@ -150,11 +150,16 @@ def get_inputs_json(wildcards, input):
                        for k, v in input.items()})
 
 
-def notebook_cmd(name):
+def notebook(name):
+    """A figure group's notebook, an input of its rule: an edited notebook remakes its products."""
+    return f"notebooks/{name}.ipynb"
+
+
+def notebook_cmd():
     # -p results ... passes the run's locations, -p inputs_json the rule's named inputs; the
     # notebook reads config itself for the rest. Every path is quoted (:q): a results path with
     # a space or a ';' stays one argument
-    return (f"{shlex.quote(PY)} -m papermill notebooks/{name}.ipynb {{output.nb:q}} -k python3 "
+    return (f"{shlex.quote(PY)} -m papermill {{input.notebook:q}} {{output.nb:q}} -k python3 "
             "-p results {params.results:q} -p config_json {input.cfg:q} "
             "-p inputs_json {params.inputs:q} "
             "--cwd . --log-output --no-progress-bar > {log:q} 2>&1")

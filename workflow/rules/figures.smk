@@ -45,6 +45,7 @@ rule config_snapshot:
 
 rule nb_dataset:
     input:
+        notebook=notebook("01_dataset"),
         cfg=f"{R}/config.json",
         # each chain's summary.json: written after its convergence.csv and its parts, which the
         # notebook reads (the datasets' rows are read from the parts, not from the merged working
@@ -69,11 +70,12 @@ rule nb_dataset:
     conda:
         ENV
     shell:
-        notebook_cmd("01_dataset")
+        notebook_cmd()
 
 
 rule nb_pwls:
     input:
+        notebook=notebook("02_pwls"),
         cfg=f"{R}/config.json",
         # the dataset's chains (its rows are read from their parts)
         data=lambda w: [chain_summary(FIG, seeds(FIG)[0], d) for d in ("up", "down")] if FIG in SEARCHED else [],
@@ -91,7 +93,7 @@ rule nb_pwls:
     conda:
         ENV
     shell:
-        notebook_cmd("02_pwls")
+        notebook_cmd()
 
 
 rule figure_traces:
@@ -147,6 +149,7 @@ rule chain_swaps:
 
 rule nb_gaits:
     input:
+        notebook=notebook("03_gaits"),
         cfg=f"{R}/config.json",
         runs=figure_run_summaries,
     output:
@@ -164,11 +167,12 @@ rule nb_gaits:
     conda:
         ENV
     shell:
-        notebook_cmd("03_gaits")
+        notebook_cmd()
 
 
 rule nb_cot:
     input:
+        notebook=notebook("04_cot"),
         cfg=f"{R}/config.json",
         gaits=lambda w: [f"{R}/{FIG}/gaits/seed{s}_A.csv" for s in seeds(FIG)],
     output:
@@ -184,11 +188,12 @@ rule nb_cot:
     conda:
         ENV
     shell:
-        notebook_cmd("04_cot")
+        notebook_cmd()
 
 
 rule nb_circuits:
     input:
+        notebook=notebook("05_circuits"),
         cfg=f"{R}/config.json",
         gaits=lambda w: [f"{R}/{FIG}/gaits/seed{s}_{fam}.csv" for s in seeds(FIG)
                          for fam in families(FIG) if fam != "A"],
@@ -213,11 +218,12 @@ rule nb_circuits:
     conda:
         ENV
     shell:
-        notebook_cmd("05_circuits")
+        notebook_cmd()
 
 
 rule nb_robustness:
     input:
+        notebook=notebook("06_robustness"),
         cfg=f"{R}/config.json",
         gaits=lambda w: [f"{R}/{c}/gaits/seed{s}_circuits.csv" for c in RUN for s in seeds(c)],
     output:
@@ -232,7 +238,7 @@ rule nb_robustness:
     conda:
         ENV
     shell:
-        notebook_cmd("06_robustness")
+        notebook_cmd()
 
 
 rule report:

@@ -35,6 +35,7 @@ rule transitions:
 
 rule nb_transitions:
     input:
+        notebook=notebook("07_transitions"),
         cfg=f"{R}/config.json",
         runs=[f"{R}/{FIG}/transitions/seed{seeds(FIG)[0]}_A{a}_runs.csv" for a in TR_A],
         baselines=[f"{R}/{FIG}/transitions/seed{seeds(FIG)[0]}_A{a}_baselines.csv" for a in TR_A],
@@ -56,4 +57,4 @@ rule nb_transitions:
     conda:
         ENV
     shell:
-        notebook_cmd("07_transitions")
+        notebook_cmd()
