@@ -69,8 +69,9 @@ def test_dry_run_of_the_full_study(snakemake):
     r = snakemake("-n", "--cores", "2")
     assert r.returncode == 0, r.stderr
     c = job_counts(r.stdout)
-    # 3 normal datasets + 2 for each robustness condition, two chains each
-    assert c["chain"] == 2 * (3 + 2 + 2 + 2) and c["dataset"] == 9
+    # 3 normal datasets + 2 for each robustness condition, two chains each; no merge (the fits
+    # and the notebooks read the chains' parts; rule datasets makes the merged copies on request)
+    assert c["chain"] == 2 * (3 + 2 + 2 + 2) and "dataset" not in c
     # modulators: 5 A for normal and the short body and other cost, 3 for the doubled delays
     assert c["modulator"] == 3 * 5 + 2 * 5 + 2 * 3 + 2 * 5
     # gait families: A, substitution, circuits for normal; the circuits (Fig 18) elsewhere
@@ -490,7 +491,7 @@ def test_a_fresh_clone_of_a_committed_study_plans_no_chain_job(tmp_path):
         r = dry_run(*workers)
         assert r.returncode == 0, r.stderr[-3000:]
         counts = job_counts(r.stdout)
-        assert counts.get("dataset") == 1 and counts.get("nb_dataset") == 1, counts
+        assert counts.get("modulator") and counts.get("nb_dataset") == 1 and "dataset" not in counts, counts
         assert "chain" not in counts and "config_snapshot" not in counts, (workers, counts)
     study = repo / "tiny.yaml"
     study.write_text(study.read_text().replace("generations: 2", "generations: 3"))
