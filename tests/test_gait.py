@@ -33,23 +33,25 @@ SHORT = GaitProtocol(switch_x=1.0, measure_from=2.0, measure_to=5.0, max_steps=3
 
 
 @pytest.mark.parametrize("A, file", [(1, "modulator_normal1_A1.csv"), (1e6, "modulator_normal1_A1e6.csv")])
-def test_published_modulators_reproduce_the_published_gaits(A, file):
+def test_published_modulators_reproduce_the_published_gaits(A, file, published_gait):
     """Speed and CoT at every target 0.75-1.6 m/s within 0.5% of the paper's runs, with the
-    published protocol's retry (0.75 m/s falls at r = 0 and walks with a shifted window)."""
+    published protocol's retry (0.75 m/s falls at r = 0 and walks with a shifted window). The
+    gaits are the session's (tests/conftest.py), which the golden and transitions tests read too;
+    the retried one is computed again here."""
     mod = Modulator.read_csv(published(file))
     ref = pd.read_csv(published("gaits_normal1.csv"))
     ref = ref[ref.A == A]
     assert len(ref) == 10 and ref.target.min() == 0.75
     for _, r in ref.iterrows():
-        g = generated_gait(mod, r.target)
+        g = published_gait(published(file), r.target)
         assert g.steady, f"A={A} v_tar={r.target} fell ({g.fell_reason}) at x={g.distance:.2f}"
         assert g.speed == pytest.approx(r.speed, rel=0.005), (A, r.target)
         assert g.cot == pytest.approx(r.cot, rel=0.005), (A, r.target)
         assert (g.offset == 0.0) == (g.attempts == 1)
         assert 50.0 + g.offset < g.distance < 50.02 + g.offset      # steady at 50 + r
-    slow = generated_gait(mod, 0.75)
-    assert slow.attempts > 1 and slow == generated_gait(mod, 0.75)   # retried, the same bits again
-    assert slow.speed == generated_gait(mod, 0.75).speed
+    slow, again = published_gait(published(file), 0.75), generated_gait(mod, 0.75)
+    assert slow.attempts > 1 and slow == again                       # retried, the same bits again
+    assert slow.speed == again.speed
 
 
 def test_retry_is_seeded_and_can_be_switched_off():
@@ -111,13 +113,11 @@ def test_speed_control_follows_a_schedule():
     assert np.all(np.abs(np.diff(after.target)) <= 0.005 + 1e-12)
 
 
-@pytest.mark.slow
 def test_fig9_schedule_b_walks_with_the_published_modulator():
     g = speed_control(Modulator.read_csv(published("modulator_normal1_A1.csv")), SPEED_CONTROL_B)
     assert g.steady, g.fell_reason
 
 
-@pytest.mark.slow
 def test_fig9_schedule_a_walks_with_the_retry():
     """Schedule (a) starts at 0.75 m/s, where the published gaits fall at r = 0: so does speed
     control; the generated gaits' shifted-window retry walks it to the end, as the paper's Fig 9."""

@@ -77,11 +77,13 @@ def compute_evaluate() -> dict:
     return out
 
 
-def compute_gait() -> dict:
+def compute_gait(published_gait=None) -> dict:
+    """(``published_gait``: the tests' session gaits, tests/conftest.py; else computed here.)"""
     mod = modulator()
     g = generated_gait(mod, 1.25, trace=True)
     out = {"1.25": {**bits(g, GAIT_FIELDS), "trace": digest(g.trace)}}
-    out["0.75"] = bits(generated_gait(mod, 0.75), GAIT_FIELDS)      # falls at r = 0: retried
+    slow = published_gait(MODULATOR, 0.75) if published_gait else generated_gait(mod, 0.75)
+    out["0.75"] = bits(slow, GAIT_FIELDS)                           # falls at r = 0: retried
     return out
 
 
@@ -148,8 +150,8 @@ def test_evaluate_bits():
     _same("evaluate", compute_evaluate())
 
 
-def test_generated_gait_bits():
-    _same("gait", compute_gait())
+def test_generated_gait_bits(published_gait):
+    _same("gait", compute_gait(published_gait))
 
 
 def test_speed_control_bits():

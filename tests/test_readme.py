@@ -65,6 +65,7 @@ def condition_example(readme: str) -> str:
     return re.findall(r"^```yaml\n(.*?)^```$", section, flags=re.S | re.M)[0]
 
 
+@pytest.mark.workflow
 def test_new_condition_example_adds_to_the_papers(tmp_path):
     """The README's new condition, merged as it says (--configfile), plans its own start search
     and chains beside the normal condition's: it adds a condition, it does not replace them."""
@@ -86,6 +87,7 @@ def job_counts(plan: str) -> dict:
     return {k: int(n) for k, n in re.findall(r"^(\w+)\s+(\d+)$", plan, flags=re.M)}
 
 
+@pytest.mark.workflow
 def test_normal_profile_plans_the_normal_condition_alone(tmp_path):
     """profiles/normal.yaml (docs/study.md, "The paper-scale study, across sessions") plans the
     normal condition's 6 chains and 15 modulators to the report (no merge: the fits and the
@@ -101,6 +103,7 @@ def test_normal_profile_plans_the_normal_condition_alone(tmp_path):
     assert "profiles/normal.yaml" in (ROOT / "README.md").read_text()
 
 
+@pytest.mark.workflow
 def test_a_replaced_chain_is_planned_in_its_dataset(tmp_path):
     """docs/study.md, "A chain can lose walking": with the record chains/replaced.json, dataset 1
     merges seed4_down, the lost seed1_down is still run (notebook 01 keeps its record), and a record

@@ -4,7 +4,9 @@ executor plugin submitting real ``sbatch`` jobs to a single-node cluster with ac
 every job shows in ``sacct``; a chain job cancelled with ``scancel`` resumes from its checkpoint to
 the identical dataset, by running the workflow again and by the profile's ``retries``.
 
-Each run works in its own copy of the repository, so ``results/`` of the checkout is not touched.
+Each run works in its own copy of the repository, so ``results/`` of the checkout is not touched;
+the local smoke run is the session's smoke study (tests/conftest.py), made once for every test
+that reads it.
 Skips, naming why, where a cluster cannot be started (not root, packages absent, a SLURM of the
 machine's own); ``.ci/run`` installs the packages.
 """
@@ -24,6 +26,7 @@ import pytest
 from reflexlib.datasets import WALL_TIME_COLUMNS
 
 import slurm_cluster
+from conftest import SMOKE_RESULTS, copy_checkout
 from job_logs import failed_job_logs
 
 pytestmark = pytest.mark.slurm
@@ -148,14 +151,13 @@ def differences(a: Path, b: Path) -> list[str]:
     return out
 
 
-def test_the_smoke_study_through_slurm_equals_a_local_run(cluster, tmp_path_factory):
-    base = tmp_path_factory.mktemp("smoke")
-    local, remote = repo_copy(base / "local"), repo_copy(base / "slurm")
-    args = ["--configfile", "profiles/smoke.yaml"]
-
-    r_local, t_local = snakemake(local, "--cores", "2", *args)
-    assert r_local.returncode == 0, ((r_local.stdout + r_local.stderr)[-5000:]
-                                     + failed_job_logs(local, r_local.stdout + r_local.stderr))
+def test_the_smoke_study_through_slurm_equals_a_local_run(cluster, smoke_study, tmp_path_factory):
+    """The local run is the session's smoke study (tests/conftest.py: --cores 2, in a copy of the
+    checkout with ../shared beside it, into SMOKE_RESULTS); the run through SLURM is made in a copy
+    of its own, laid out the same way, with the same command line but the profile."""
+    remote = copy_checkout(tmp_path_factory.mktemp("smoke") / "slurm")
+    args = ["--configfile", "profiles/smoke.yaml", "--config", f"results={SMOKE_RESULTS}"]
+    t_local = smoke_study.seconds
     before = {j["JobID"] for j in cluster.sacct("JobID")}
     r, t_slurm = snakemake(remote, *through_slurm(cluster), *args, env=cluster.env)
     assert r.returncode == 0, (r.stdout + r.stderr)[-5000:] + failed_job_logs(remote, r.stdout + r.stderr)
@@ -176,7 +178,7 @@ def test_the_smoke_study_through_slurm_equals_a_local_run(cluster, tmp_path_fact
         if rule_of(j["Comment"]) in ("chain", "gaits"):
             assert int(j["AllocCPUS"]) == CORES_PER_JOB, j
 
-    a, b = local / "results" / "smoke", remote / "results" / "smoke"
+    a, b = smoke_study.results, remote / SMOKE_RESULTS
     assert (b / "REPORT.md").exists() and len(product_files(b)) == len(product_files(a))
     diff = differences(a, b)
     assert not diff, "\n".join(diff)

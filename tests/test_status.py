@@ -17,7 +17,6 @@ import yaml
 from reflexlib.progress import PLAN, Reporter, progress_line, study_status, write_plan
 from reflexlib.search import run_chain
 from reflexlib.study import condition
-from test_workflow import checkout, snakemake  # noqa: F401  (fixtures: a copy of the checkout)
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = [("normal", "up"), ("normal", "down"), ("other_cost", "up"), ("other_cost", "down")]
@@ -311,17 +310,17 @@ def test_reporter_goes_on_when_a_file_cannot_be_read(tmp_path):
 
 
 @pytest.mark.workflow
-def test_workflow_prints_progress_but_not_in_a_dry_run(snakemake, tmp_path):  # noqa: F811
+def test_workflow_prints_progress_but_not_in_a_dry_run(snakemake, smoke_chain, tmp_path):
     """A dry run prints no progress line and writes no plan; a run (one smoke chain) prints one
-    at its start and one at its end, naming where the chain logs are, and plans that chain."""
+    at its start and one at its end, naming where the chain logs are, and plans that chain. The
+    run is the session's smoke chain (tests/conftest.py: the same command, without -n)."""
     args = [f"{tmp_path}/normal/chains/seed1_up/summary.json", "--cores", "2", "--configfile",
             "profiles/smoke.yaml", "--config", f"results={tmp_path}", "progress_interval=3600"]
     r = snakemake("-n", *args)
     assert r.returncode == 0, r.stderr[-3000:]
     assert "study:" not in r.stdout + r.stderr and not (tmp_path / PLAN).exists()
-    r = snakemake(*args)
-    assert r.returncode == 0, r.stderr[-3000:]
-    out = (r.stdout + r.stderr).splitlines()
+    tmp_path = smoke_chain.results
+    out = smoke_chain.output.splitlines()
     study = [l for l in out if " study: " in l]
     n = condition(_smoke_config(tmp_path), "normal").chain_settings(1, "up").trials
     assert len(study) == 2, out
@@ -329,7 +328,7 @@ def test_workflow_prints_progress_but_not_in_a_dry_run(snakemake, tmp_path):  # 
     assert f"chains 1/1 done, 0 running: {n}/{n} trials (100%), walking " in study[1]
     assert study[1].endswith(", all trials done")
     assert any(f"{tmp_path}/logs/chain_<condition>_seed<S>_<direction>.log" in l for l in out)
-    plan = json.loads((tmp_path / PLAN).read_text())
+    plan = json.loads(smoke_chain.plan)                    # as that run wrote it
     assert list(plan["chains"]) == ["normal/chains/seed1_up"]
     assert sorted(plan["study_chains"]) == sorted(f"{c}/chains/seed1_{d}" for c, d in STUDY)
 

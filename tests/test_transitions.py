@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reflexlib.gait import GaitProtocol, Schedule, generated_gait, speed_control
+from reflexlib.gait import GaitProtocol, Schedule, speed_control
 from reflexlib.pwls import Modulator
 
 PUBLISHED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "published"
@@ -42,9 +42,11 @@ GOLDEN_SPEED_CONTROL = {
 
 
 @pytest.mark.parametrize("key", list(GOLDEN_GAITS))
-def test_generated_gait_is_bit_identical(key):
+def test_generated_gait_is_bit_identical(key, published_gait):
+    """(The session's gaits of the published modulators, tests/conftest.py.)"""
     file, v = key
-    g = generated_gait(published(file), v)
+    published(file)                                   # skips where the file is not here
+    g = published_gait(PUBLISHED / file, v)
     assert g.steady
     assert (g.speed.hex(), g.cot.hex(), g.distance.hex(), g.steps) == GOLDEN_GAITS[key]
 

@@ -3,10 +3,11 @@ run end to end with every notebook executed, chain reruns and a stopped run resu
 
 Every run happens in a temporary copy of the checkout (its workflow, notebooks, config and
 profiles; not its results/ or .snakemake/), so a user's own runs, finished or interrupted, do
-not change what the tests see."""
+not change what the tests see. The copy (``checkout``), the smoke study and the smoke chain are
+the session's, made once (tests/conftest.py). Every test here that runs Snakemake, a dry run
+included, is a workflow test (and so slow: not in the fast tier)."""
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -16,35 +17,14 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from job_logs import failed_job_logs
+from conftest import SMOKE_CHAIN as SMOKE_CHAIN_FOLDER, SNAKEMAKE
 
 from reflexlib import claims
 
 ROOT = Path(__file__).resolve().parents[1]
-SNAKEMAKE = [sys.executable, "-m", "snakemake"]
-#: what a run writes into a checkout, and what is not the workflow's: not copied
-NOT_COPIED = shutil.ignore_patterns(".snakemake", ".venv", "results", ".git", "__pycache__",
-                                    "*.egg-info", ".pytest_cache", "MUJOCO_LOG.TXT")
 
 
-@pytest.fixture(scope="session")
-def checkout(tmp_path_factory) -> Path:
-    """A copy of the checkout, with ../shared beside it as the config's paths expect."""
-    base = tmp_path_factory.mktemp("checkout")
-    shutil.copytree(ROOT, base / "repo", ignore=NOT_COPIED, symlinks=True)
-    if (ROOT.parent / "shared").exists():
-        (base / "shared").symlink_to(ROOT.parent / "shared")
-    return base / "repo"
-
-
-@pytest.fixture
-def snakemake(checkout):
-    def run(*args, timeout=1800):
-        return subprocess.run(SNAKEMAKE + list(args), cwd=checkout, capture_output=True, text=True,
-                              timeout=timeout)
-    return run
-
-
+@pytest.mark.workflow
 def test_lint(snakemake):
     r = snakemake("--lint")
     assert r.returncode == 0, r.stdout + r.stderr
@@ -65,6 +45,7 @@ def job_counts(out: str) -> dict:
     return counts
 
 
+@pytest.mark.workflow
 def test_dry_run_of_the_full_study(snakemake):
     r = snakemake("-n", "--cores", "2")
     assert r.returncode == 0, r.stderr
@@ -80,12 +61,14 @@ def test_dry_run_of_the_full_study(snakemake):
         assert c[nb] == 1
 
 
+@pytest.mark.workflow
 def test_cluster_profile_dry_run(snakemake):
     pytest.importorskip("snakemake_executor_plugin_slurm")
     r = snakemake("--profile", "profiles/slurm", "-n")
     assert r.returncode == 0, r.stderr
 
 
+@pytest.mark.workflow
 def test_a_new_condition_is_config_alone(snakemake, tmp_path):
     extra = tmp_path / "extra.yaml"
     extra.write_text("conditions:\n  body90: {body: {scale: 0.9}, seeds: [1], substitution: false}\n"
@@ -126,6 +109,7 @@ def test_a_start_not_found_stops_its_condition(snakemake, tmp_path):
     assert not (out / "REPORT.md").exists()
 
 
+@pytest.mark.workflow
 @pytest.mark.parametrize("text, names", [
     ("conditions:\n  normal:\n    generation: 10\n", "unknown key conditions.normal.generation (did you mean generations?)"),
     ("conditions:\n  normal:\n    generations: -5\n", "generations"),
@@ -160,6 +144,7 @@ def schema_keys(*path) -> list:
     return list(node["properties"])
 
 
+@pytest.mark.workflow
 def test_a_misspelled_key_is_named_with_its_place_and_the_keys_allowed_there(snakemake, tmp_path):
     """A misspelled key stops the plan in a few lines: the key with its path, the close match,
     and the keys the schema (their one source) allows there; not Snakemake's print of the whole
@@ -193,6 +178,7 @@ def test_config_errors_in_a_few_lines_each():
     assert value == ["conditions.normal.popsize: 2 is less than the minimum of 3"]
 
 
+@pytest.mark.workflow
 @pytest.mark.parametrize("results", ['""', '" "', "/"])
 def test_results_must_name_a_directory(snakemake, tmp_path, results):
     bad = tmp_path / "bad.yaml"
@@ -202,13 +188,12 @@ def test_results_must_name_a_directory(snakemake, tmp_path, results):
 
 
 @pytest.mark.workflow
-def test_smoke_run_end_to_end(snakemake, tmp_path):
+def test_smoke_run_end_to_end(smoke_study):
     """The smoke profile: real (tiny) computation through every rule and notebook, into a results
-    path with a space and a ';' (every path reaches the shell quoted)."""
-    out = tmp_path / "smoke; run"
-    r = snakemake("--cores", "2", "--configfile", "profiles/smoke.yaml", "--config", f"results={out}",
-                  timeout=1500)
-    assert r.returncode == 0, (r.stdout + r.stderr)[-5000:] + failed_job_logs(ROOT, r.stdout + r.stderr)
+    path with a space and a ';' (every path reaches the shell quoted). The session's smoke study
+    (tests/conftest.py), which fails here with the log of any job that failed."""
+    out = smoke_study.results
+    assert " " in out.name and ";" in out.name
     report = (out / "REPORT.md").read_text()
     assert "Fig 10" in report and "Fig 18" in report
     # the smoke datasets reach about 1.2 m/s; the gait target 1.3 lies outside: said in the report
@@ -243,6 +228,7 @@ def test_notebooks_are_stored_without_outputs():
                 assert not c.get("outputs") and c.get("execution_count") is None, nb.name
 
 
+@pytest.mark.workflow
 def test_given_modulators_skip_the_search(snakemake, tmp_path):
     """A condition with given modulators (the paper's published ones) has no chains or fits."""
     pub = ROOT.parent / "shared" / "data" / "published"
@@ -256,18 +242,20 @@ def test_given_modulators_skip_the_search(snakemake, tmp_path):
     assert "modulator" not in c and c["gaits"] == 3           # the given files are read in place
 
 
-SMOKE_CHAIN = "{out}/normal/chains/seed1_up/summary.json"
+SMOKE_CHAIN = "{out}/" + SMOKE_CHAIN_FOLDER + "/summary.json"
 
 
 @pytest.mark.workflow
-def test_forced_rerun_of_a_finished_chain_keeps_its_dataset(snakemake, tmp_path):
-    """Snakemake deletes a job's outputs before it runs it again; the chain writes them again."""
+def test_forced_rerun_of_a_finished_chain_keeps_its_dataset(snakemake, smoke_chain):
+    """Snakemake deletes a job's outputs before it runs it again; the chain writes them again.
+    The finished chain is the session's smoke chain (tests/conftest.py), its files as its run left
+    them; run again here (the last test to change that chain's folder)."""
+    tmp_path = smoke_chain.results
     target = SMOKE_CHAIN.format(out=tmp_path)
     args = [target, "--cores", "2", "--configfile", "profiles/smoke.yaml", "--config", f"results={tmp_path}"]
-    r = snakemake(*args)
-    assert r.returncode == 0, r.stderr[-3000:]
     folder = Path(target).parent
-    before = {n: (folder / n).read_bytes() for n in ("summary.json", "convergence.csv")}
+    before = dict(smoke_chain.files)
+    assert {n: (folder / n).read_bytes() for n in before} == before       # as the first run left them
     r = snakemake(*args[:1], "--forcerun", "chain", *args[1:])
     assert r.returncode == 0, r.stderr[-3000:]
     assert "rule chain" in r.stdout + r.stderr                    # it did run again
@@ -336,6 +324,7 @@ def dry_run(repo: Path, *args) -> tuple[dict, str]:
     return job_counts(r.stdout), r.stdout + r.stderr
 
 
+@pytest.mark.workflow
 def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     """results/published is committed up to date: a fresh clone's dry run plans nothing
     (reflexlib.checkout), and a real change there (a script or a notebook edited, a config file)
@@ -399,6 +388,7 @@ def clone_of_the_study(tmp_path, name: str) -> Path:
     return repo
 
 
+@pytest.mark.workflow
 def test_a_fresh_clone_plans_the_work_not_done_whatever_ran_first(tmp_path):
     """The default run in git holds the normal condition's chains and its analysis (made with
     profiles/normal.yaml) and the robustness chains as far as they ran. A fresh clone's dry run
