@@ -23,7 +23,7 @@ configfile: "config.yaml"
 check_config(config, "workflow/schemas/config.schema.yaml", root=workflow.basedir)
 validate(config, "workflow/schemas/config.schema.yaml")
 # settings of the execution, not of the study: out of config (and so out of results/config.json,
-# which reflexlib.checkout compares), so that changing them reruns no job
+# which reflexlib.study.checkout compares), so that changing them reruns no job
 PROGRESS_INTERVAL = config.pop("progress_interval")    # the terminal's progress lines
 WORKERS = config.pop("workers")                        # processes of one heavy job: its threads
 

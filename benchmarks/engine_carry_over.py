@@ -48,7 +48,7 @@ def main(argv=None):
     except ImportError:
         sys.exit("needs CyberAgent's cmaes, the published engine: pip install cmaes==0.8.2")
     from reflexlib.search import cma_strategy
-    from reflexlib.trial import Setup
+    from reflexlib.physics.trial import Setup
     mean = np.asarray(Setup().start_mean, float)
     stds = np.sqrt(0.2 * np.abs(mean))
     sigma0, lam, mu = 0.1, 20, 10

@@ -52,7 +52,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from reflexlib.paths import resolve  # noqa: E402
+from reflexlib.study.paths import resolve  # noqa: E402
 from reflexlib.search import ChainSettings, run_chain  # noqa: E402
 from reflexlib.study import condition  # noqa: E402
 

@@ -7,13 +7,13 @@ steps the chains simulated, over the wall time the chains took.
     python benchmarks/study_efficiency.py results --window 600 --pause-pgid PGID --search-trials 10
     python benchmarks/study_efficiency.py results --window 1800 --pause-pgid PGID --floor-samples 12
 
-The JSON (the committed measurement the dataset tables of notebook 01 read, reflexlib.datasets)
+The JSON (the committed measurement the dataset tables of notebook 01 read, reflexlib.report.datasets)
 holds the step cost ``c_step_s``, ``cores``, the wall and efficiency, each chain's generations,
 steps and seconds (``window_steps`` in the window mode), and ``measured``: date (UTC), host, CPU,
 core count, Python and MuJoCo versions.
 
 The bare cost of one control step is measured here and now (same machine, same day): the replay
-floor of ``reflexlib.bench`` (the reference trial's 4 × 5000 ``mj_step`` calls replayed open loop
+floor of ``reflexlib.physics.bench`` (the reference trial's 4 × 5000 ``mj_step`` calls replayed open loop
 from compiled code, no controller, no energy), median of ``repeats``. Then, from each chain's
 ``convergence.csv`` (control steps and wall seconds per generation):
 
@@ -62,11 +62,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from reflexlib.bench import _walking_state, recorded_controls, replay_floor
-from reflexlib.datasets import physics_floor_efficiency
-from reflexlib.fingerprint import cpu_model
+from reflexlib.physics.bench import _walking_state, recorded_controls, replay_floor
+from reflexlib.report.datasets import physics_floor_efficiency
+from reflexlib.environment import cpu_model
 from reflexlib.search import ask_in_bounds, noise_seed
-from reflexlib.trial import Setup, evaluate
+from reflexlib.physics.trial import Setup, evaluate
 
 
 def floor_timer():

@@ -36,10 +36,10 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from reflexlib.search import (_es_seed, ask_in_bounds, carry_over, new_strategy, noise_seed,  # noqa: E402
-                              run_chain)
+from reflexlib.search import ask_in_bounds, carry_over, new_strategy, noise_seed, run_chain  # noqa: E402
+from reflexlib.search.sampler import _es_seed  # noqa: E402
 from reflexlib.study import condition  # noqa: E402
-from reflexlib.trial import evaluate  # noqa: E402
+from reflexlib.physics.trial import evaluate  # noqa: E402
 
 
 def settings_of(chain: str):

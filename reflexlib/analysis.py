@@ -3,7 +3,7 @@
 Pure functions over plain tables; no simulation here (docs/protocol.md §3–§4). Gait results are tables
 with columns ``target, steady, speed, cot`` (one row per generated gait) plus key columns such as
 ``A``, ``param`` or ``dataset``. Per-step traces are DataFrames with the columns of
-:data:`reflexlib.trace.TRACE_COLUMNS` (``time``, ``x``, ``stance_r``, ``hip_r``, ``grf_z_r``,
+:data:`reflexlib.physics.trace.TRACE_COLUMNS` (``time``, ``x``, ``stance_r``, ``hip_r``, ``grf_z_r``,
 ``u_HFL_r``, ``power_HFL_r``, ...).
 
 Conventions (the published scripts', docs/published_numbers.md, unless said otherwise):
@@ -344,11 +344,11 @@ def muscle_energy(trace: pd.DataFrame, distance_window=None, work_factor: float 
     difference of ``time`` (the first row takes the second's). ``distance_window=(x0, x1)`` keeps
     rows with x0 < ``x`` ≤ x1 (the paper's 30 m walk: the 20–50 m measuring window, §3).
     ``work_factor`` weighs the shortening work by that factor instead of the cost's 1.25
-    (:data:`reflexlib.energy.WORK_FACTOR`): the published Fig 15 script's per-muscle energy has
+    (:data:`reflexlib.physics.energy.WORK_FACTOR`): the published Fig 15 script's per-muscle energy has
     none (1). It needs the trace's ``work_<M>_<leg>`` columns (the work term with the 1.25,
-    W; :func:`reflexlib.figure_runs.shortening_work`); None keeps the power as it is.
+    W; :func:`reflexlib.modulator.figure_runs.shortening_work`); None keeps the power as it is.
     """
-    from .energy import WORK_FACTOR
+    from .physics.energy import WORK_FACTOR
     t = trace["time"].to_numpy(float)
     if len(t) < 2:
         raise ValueError("muscle_energy needs at least two rows")

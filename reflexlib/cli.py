@@ -15,7 +15,7 @@ PUBLISHED_SPAN = (0.4, 2.0)
 
 
 def _setup(args):
-    from .trial import Setup
+    from .physics.trial import Setup
     setup = Setup.named(args.setup)
     if getattr(args, "steps", None) is not None:
         setup = setup.replace(T=args.steps)
@@ -43,16 +43,16 @@ _count = _number(int, 1, False)
 
 def _parameter_csv(path):
     """The 56 values of a parameter CSV (parameter,value); a modulator CSV is refused."""
-    from .start import read_start
+    from .physics.paramfile import read_start
     return read_start(path)
 
 
 def _fell(reason, steps: int, unfinished: str = "") -> str:
     """How a run ended, as walk and gait print it: ``fell=REASON`` (a name of
-    :data:`reflexlib.sim.FALL_REASONS`, None when it did not fall) with what the reason means and
+    :data:`reflexlib.physics.sim.FALL_REASONS`, None when it did not fall) with what the reason means and
     when (docs/objective.md, "One evaluation trial"). ``unfinished`` says why a run that did not fall
     failed all the same (a gait that ran out of control steps)."""
-    from .sim import CONTROL_DT, STOP_SPEED, STOP_WINDOW
+    from .physics.sim import CONTROL_DT, STOP_SPEED, STOP_WINDOW
     if reason is None:
         return "fell=None" + (f" ({unfinished})" if unfinished else "")
     what = {"contact": "the torso, the hip or a knee touched something",
@@ -65,8 +65,8 @@ def _fell(reason, steps: int, unfinished: str = "") -> str:
 
 def cmd_walk(args) -> int:
     import numpy as np
-    from . import params as P
-    from .trial import START_VECTORS, evaluate
+    from .physics import params as P
+    from .physics.trial import START_VECTORS, evaluate
     vectors = {"reference": P.REFERENCE_GAIT, "start": P.START_MEAN,
                **{k: v for k, v in START_VECTORS.items() if k != "normal"}}
     x = vectors[args.params] if args.params in vectors else _parameter_csv(args.params)
@@ -86,7 +86,7 @@ def cmd_walk(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench import run_benchmark
+    from .physics.bench import run_benchmark
     res = run_benchmark(repeats=args.repeats, workers=args.workers, trials=args.trials)
     if args.json:
         print(json.dumps(res, indent=1))
@@ -114,8 +114,8 @@ def cmd_gait(args) -> int:
     """Generated gaits (docs/protocol.md §3) of a modulator CSV: one line per target, how it ended, and
     a one-line warning for a target outside the speed span of the modulator's data."""
     import warnings
-    from .gait import GaitProtocol, generated_gait
-    from .pwls import Modulator, SpanWarning, outside_span
+    from .modulator.gait import GaitProtocol, generated_gait
+    from .modulator.pwls import Modulator, SpanWarning, outside_span
     mod = Modulator.read_csv(args.modulator, degree=args.degree)
     span = ("speed span of its data unknown" if mod.speed_range is None else
             "fitted on data of {:.3f}-{:.3f} m/s".format(*mod.speed_range))
@@ -138,9 +138,9 @@ def cmd_gait(args) -> int:
 
 
 def _body(text: str):
-    """``--body``: a name of :data:`reflexlib.model.BODIES` or a scale of the normal body
-    (:meth:`reflexlib.model.Body.scaled`, e.g. 0.9, as a condition's ``body: {scale: 0.9}``)."""
-    from .model import BODIES, Body
+    """``--body``: a name of :data:`reflexlib.physics.model.BODIES` or a scale of the normal body
+    (:meth:`reflexlib.physics.model.Body.scaled`, e.g. 0.9, as a condition's ``body: {scale: 0.9}``)."""
+    from .physics.model import BODIES, Body
     if text in BODIES:
         return text
     try:
@@ -155,18 +155,19 @@ def _body(text: str):
 
 
 def cmd_model(args) -> int:
-    from .model import mjcf
+    from .physics.model import mjcf
     sys.stdout.write(mjcf(_body(args.body)))
     return 0
 
 
 def cmd_start(args) -> int:
-    """A start gait for a body and delays (reflexlib.start): written to --out, or exit status 1
+    """A start gait for a body and delays (reflexlib.search.start): written to --out, or exit status 1
     with the search's message when none is found within the budget."""
-    from .controller import DELAYS
-    from .model import Body
-    from .start import StartNotFound, StartSettings, find_start, write_start
-    from .trial import Setup
+    from .physics.controller import DELAYS
+    from .physics.model import Body
+    from .physics.paramfile import write_start
+    from .search.start import StartNotFound, StartSettings, find_start
+    from .physics.trial import Setup
     if args.body == "short" and args.body_scale != 1:
         raise ValueError("give --body short or --body-scale, not both")
     setup = Setup(name=args.name, body=Body.scaled(args.body_scale) if args.body_scale != 1 else args.body,
@@ -186,7 +187,7 @@ def cmd_start(args) -> int:
 
 
 def cmd_view(args) -> int:
-    from .view import main as view_main
+    from .viz.view import main as view_main
     return view_main(args)
 
 
@@ -219,7 +220,7 @@ def _span(seconds: float) -> str:
 
 def _last_generation(c: dict, now: float) -> str:
     """When a chain's last generation ended, from what the chain recorded
-    (:func:`reflexlib.progress.last_generation_time`), with how long ago."""
+    (:func:`reflexlib.search.progress.last_generation_time`), with how long ago."""
     import time as _time
     t = c.get("last_time")
     if t is None:
@@ -236,12 +237,12 @@ def cmd_status(args) -> int:
     ``<results>/<condition>/chains/*`` and one run level deeper), then the study's other chains
     (finished before, or left out of the run's targets; with their record of a replacement);
     then each kind of planned product present of planned; then the study in the workflow's
-    progress line (:mod:`reflexlib.progress`: the chains' ETA is all remaining trials of the
+    progress line (:mod:`reflexlib.search.progress`: the chains' ETA is all remaining trials of the
     planned jobs, of started chains and not, over the running chains' measured rates) and where
     the logs are."""
     import time as _time
     from pathlib import Path
-    from .progress import PLAN, items_eta, progress_line, study_status
+    from .search.progress import PLAN, items_eta, progress_line, study_status
     from .search import LOST_WALKING
     from .study import REPLACED_JSON, read_replaced
     root = Path(args.results)
@@ -284,8 +285,8 @@ def cmd_status(args) -> int:
     for name, c in st["chains"].items():
         show(name, c)
     if st["others"]:
-        print(f"the study's chains that are no job of this run's plan (done before, or left out of "
-              f"its targets; not in the study line's totals):")
+        print("the study's chains that are no job of this run's plan (done before, or left out of "
+              "its targets; not in the study line's totals):")
     for name, c in st["others"].items():
         show(name, c, "; not in this run's plan, nor in the study's totals")
     for kind, p in st["products"].items():
@@ -305,14 +306,14 @@ def cmd_status(args) -> int:
 
 
 def main(argv=None) -> int:
-    from .model import BODIES
-    from .trial import SETUPS
+    from .physics.model import BODIES
+    from .physics.trial import SETUPS
     ap = argparse.ArgumentParser(prog="reflexlib", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
 
     def with_setup(p):
         p.add_argument("--setup", default="normal", choices=SETUPS,
-                       help="a preset of reflexlib.trial.PRESETS")
+                       help="a preset of reflexlib.physics.trial.PRESETS")
         return p
 
     p = with_setup(sub.add_parser("walk", help="one evaluation trial"))

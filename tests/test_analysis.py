@@ -320,7 +320,7 @@ def test_mean_and_std_over_datasets_are_the_published_np_std():
     assert one.loc[10, "n"] == 1 and np.isnan(one.loc[10, "std"])
 
 
-# ---- the dataset tables (reflexlib.datasets, notebook 01) ---------------------------------------
+# ---- the dataset tables (reflexlib.report.datasets, notebook 01) ---------------------------------------
 def _chain(root, cond, name, gens, steps, seconds, parts=(), injected=None):
     """A fabricated chain folder: convergence.csv of ``gens`` = [(target, generations)] with
     ``steps`` and ``seconds`` per generation, and a part per (target, walking speeds); with
@@ -353,7 +353,7 @@ def study(tmp_path):
 
 
 def _tables(root, conds, floors=None, cores=np.nan):
-    from reflexlib import datasets as dsm
+    from reflexlib.report import datasets as dsm
     data = {(c, s): dsm.load_dataset(root, c, s) for c in conds for s in conds[c].seeds}
     conv = {(c, s, d): g for c in conds for s in conds[c].seeds for d in ("up", "down")
             if (g := dsm.load_convergence(root, c, s, d)) is not None}
@@ -371,7 +371,7 @@ def _efficiency_benchmark():
 
 
 def test_physics_floor_efficiency_formula():
-    from reflexlib.datasets import physics_floor_efficiency as eff
+    from reflexlib.report.datasets import physics_floor_efficiency as eff
     assert eff(6500, 1e-3, 48.0, 2) == pytest.approx(6.5 / 96)
     assert np.isnan(eff(6500, np.nan, 48.0, 2)) and np.isnan(eff(6500, 1e-3, 0.0, 2))
 
@@ -408,9 +408,10 @@ def test_search_step_cost_runs_the_next_generation_of_each_unfinished_chain(tmp_
     is saved with it, so every call gives the same), with the chain's target, setup and noise
     seeds; the checkpoint is left as it was, and a finished chain gives none."""
     import pickle
-    from reflexlib import params as P
-    from reflexlib.search import ChainSettings, _es_seed, noise_seed, ask_in_bounds, new_strategy
-    from reflexlib.trial import Setup, evaluate
+    from reflexlib.physics import params as P
+    from reflexlib.search import ChainSettings, noise_seed, ask_in_bounds, new_strategy
+    from reflexlib.search.sampler import _es_seed
+    from reflexlib.physics.trial import Setup, evaluate
     bench = _efficiency_benchmark()
     s = ChainSettings(targets=(1.3, 1.4), generations=3, popsize=6, mu=3, seed=4, chain="up",
                       setup=Setup(T=250, noise_start=100))
@@ -463,7 +464,7 @@ def test_window_floor_sampled_with_the_study_stopped(study):
 def test_the_measurements_are_read_from_the_results_folder_and_give_a_floor_per_cpu(study):
     """Every benchmarks/study_efficiency*.json, in name order; per CPU the median of its floors
     (a measurement naming no CPU gives none)."""
-    from reflexlib import datasets as dsm
+    from reflexlib.report import datasets as dsm
     root, _ = study
     assert dsm.read_measurements(root) == [] and dsm.floors_by_cpu([]) == {}
     folder = (root / dsm.EFFICIENCY_JSON).parent
@@ -502,7 +503,7 @@ def test_each_generation_gets_the_cpu_of_the_run_that_computed_it(study):
     'resumed at' line names (progress lines lost in between change nothing); a run's 'run on'
     line names its CPU, else the condition's machines.json, else none; a finished chain written
     again computes no row."""
-    from reflexlib import datasets as dsm
+    from reflexlib.report import datasets as dsm
     root, _ = study
     conv = pd.read_csv(root / "normal/chains/seed1_up/convergence.csv")        # 1.3 × 3, 1.4 × 2
     text = _log((None, None, [(1.3, 0)]),                      # run 1: rows 0-1 (one line lost)
@@ -525,7 +526,7 @@ def test_efficiency_per_machine_with_its_own_floor(study):
     1000 steps each; the other chains on no recorded CPU): per machine its wall is the longest
     chain's seconds there and the dataset's share of the chain-seconds there; the efficiency counts the
     machines with a floor only, efficiency_known is their share of the wall."""
-    from reflexlib import datasets as dsm
+    from reflexlib.report import datasets as dsm
     root, conds = study
     conv = pd.read_csv(root / "normal/chains/seed1_up/convergence.csv")
     (root / "normal/chains/seed1_up/chain.log").write_text(
@@ -551,7 +552,7 @@ def test_efficiency_per_machine_with_its_own_floor(study):
 def test_walking_by_target_beside_the_published_chain_of_its_condition(study, tmp_path):
     """With the published search logs each dataset's target sits beside the published chain of
     the same condition, number and direction (other cost too, which has no constants here)."""
-    from reflexlib import datasets as dsm
+    from reflexlib.report import datasets as dsm
     root, conds = study
     logs = tmp_path / "search_targets.csv"
     pd.DataFrame([("normal", 1, "up", 1.3, 0.5, 1.2), ("normal", 2, "up", 1.3, 0.25, 1.25),
@@ -573,7 +574,7 @@ def test_walking_by_target_beside_the_published_chain_of_its_condition(study, tm
 
 
 def test_walking_by_target_beside_the_published_normal_1(study):
-    from reflexlib.claims import PAPER_PER_TARGET
+    from reflexlib.report.claims import PAPER_PER_TARGET
     root, conds = study
     w = _tables(root, conds)[1].set_index(["condition", "dataset", "chain", "target"])
     r = w.loc[("normal", 1, "up", 1.3)]
@@ -610,7 +611,7 @@ def test_a_replaced_chain_is_in_no_dataset_and_its_seconds_stay_in_the_study(tmp
     seed1_up and seed4_down, the lost seed1_down is in no dataset, its log is the record per target
     (:func:`replaced_table`), and its seconds count in the study's wall."""
     import json
-    from reflexlib import datasets as dsm
+    from reflexlib.report import datasets as dsm
     from reflexlib.study import replaced_chains
     from types import SimpleNamespace
     _chain(tmp_path, "normal", "seed1_up", [(1.3, 2)], 1000, 10.0, [(1.3, [1.3, 1.31])])

@@ -1,11 +1,11 @@
-"""reflexlib.claims: verdicts from small hand-made tables. The paper's own numbers, put in our
+"""reflexlib.report.claims: verdicts from small hand-made tables. The paper's own numbers, put in our
 tables' shape, must reproduce every claim (the tolerances accept the paper); broken ones must not."""
 import numpy as np
 import pandas as pd
 import pytest
 
-from reflexlib import claims
-from reflexlib.claims import (NOT_APPLICABLE, NOT_REPRODUCED, NOT_TESTABLE, PARTLY, REPRODUCED,
+from reflexlib.report import claims
+from reflexlib.report.claims import (NOT_APPLICABLE, NOT_REPRODUCED, NOT_TESTABLE, PARTLY, REPRODUCED,
                               Context, mean_std, verdicts)
 
 TARGETS = claims.PAPER_TARGETS

@@ -50,7 +50,7 @@ def test_walk_refuses_a_modulator_csv(capsys):
 
 
 def test_walk_reads_a_parameter_csv(tmp_path, capsys):
-    from reflexlib import params as P
+    from reflexlib.physics import params as P
     f = tmp_path / "p.csv"
     pd.DataFrame({"parameter": P.NAMES, "value": P.REFERENCE_GAIT}).to_csv(f, index=False)
     rc, out, _ = run(["walk", "--params", str(f), "--steps", "20"], capsys)
@@ -116,7 +116,7 @@ def test_ctrl_c_in_a_chain_is_one_line_and_it_resumes(tmp_path):
     done = len(pd.read_csv(tmp_path / "convergence.csv"))
     # the same chain resumes where it stopped (stopped again after one more generation)
     from reflexlib.search import ChainSettings, run_chain
-    from reflexlib.trial import Setup
+    from reflexlib.physics.trial import Setup
     s = ChainSettings(targets=(1.3,), generations=400, popsize=6, mu=3, seed=1, setup=Setup(T=250))
     log = _Stop()
     with pytest.raises(KeyboardInterrupt):
@@ -140,7 +140,7 @@ class _Stop:
 def test_gait_says_why_it_failed_and_warns_outside_the_span(tmp_path, capsys):
     """A modulator that sets every parameter to 0 falls soon after the switch at every attempt:
     the line says how (as walk does); its data span 1.1-1.3 m/s makes 1.0 m/s warn in one line."""
-    from reflexlib.pwls import Modulator
+    from reflexlib.modulator.pwls import Modulator
     f = tmp_path / "zero.csv"
     Modulator(np.zeros((56, 1)), speed_range=(1.1, 1.3)).to_csv(f)
     rc, out, err = run(["gait", "--modulator", str(f), "--speed", "1.0"], capsys)
@@ -171,7 +171,7 @@ def test_model_takes_a_name_or_a_scale(body, name, capsys):
 
 def test_model_scale_scales_the_body(capsys):
     normal, scaled = (run(["model", "--body", b], capsys)[1] for b in ("normal", "0.9"))
-    from reflexlib.model import Body, mjcf
+    from reflexlib.physics.model import Body, mjcf
     assert scaled == mjcf(Body.scaled(0.9)) and scaled != normal
 
 

@@ -6,11 +6,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reflexlib import params as P
-from reflexlib.gait import (SPEED_CONTROL_A, SPEED_CONTROL_B, GaitProtocol, Schedule, gait_sweep, generated_gait,
+from reflexlib.physics import params as P
+from reflexlib.modulator.gait import (SPEED_CONTROL_A, SPEED_CONTROL_B, GaitProtocol, Schedule, gait_sweep, generated_gait,
                             retry_offset, speed_control)
-from reflexlib.pwls import Modulator
-from reflexlib.trace import QPOS_COLUMNS, TRACE_COLUMNS
+from reflexlib.modulator.pwls import Modulator
+from reflexlib.physics.trace import QPOS_COLUMNS, TRACE_COLUMNS
 
 PUBLISHED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "published"
 
@@ -175,7 +175,7 @@ def test_bad_input():
 
 def test_gait_cache_key_follows_code_and_mujoco(tmp_path, monkeypatch):
     import mujoco
-    import reflexlib.gait as G
+    import reflexlib.modulator.gait as G
     mods = {"ref": constant()}
     a = gait_sweep(mods, [1.2], protocol=SHORT, cache_dir=tmp_path)
 
@@ -196,8 +196,8 @@ def test_gait_cache_key_follows_code_and_mujoco(tmp_path, monkeypatch):
 
 def test_gait_cache_key_has_every_protocol_field():
     from dataclasses import fields
-    from reflexlib.gait import _gait_key
-    from reflexlib.trial import Setup
+    from reflexlib.modulator.gait import _gait_key
+    from reflexlib.physics.trial import Setup
     W = np.zeros((56, 1))
     base = _gait_key(W, False, 1.0, Setup(), SHORT, "code")
     for f in fields(GaitProtocol):

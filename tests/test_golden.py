@@ -22,13 +22,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reflexlib import BLAS_CORE, params as P
-from reflexlib.fingerprint import blas_core, physics_fingerprint
-from reflexlib.gait import SPEED_CONTROL_B, Schedule, generated_gait, speed_control
-from reflexlib.pwls import Modulator
+from reflexlib import BLAS_CORE
+from reflexlib.physics import params as P
+from reflexlib.environment import blas_core
+from reflexlib.physics.fingerprint import physics_fingerprint
+from reflexlib.modulator.gait import SPEED_CONTROL_B, Schedule, generated_gait, speed_control
+from reflexlib.modulator.pwls import Modulator
 from reflexlib.search import ChainSettings, run_chain
-from reflexlib.trial import Setup, evaluate
-from reflexlib.view import LiveWalker
+from reflexlib.physics.trial import Setup, evaluate
+from reflexlib.viz.view import LiveWalker
 
 HERE = Path(__file__).resolve().parent
 MODULATOR = HERE.parents[1] / "shared" / "data" / "published" / "modulator_normal1_A1.csv"

@@ -1,4 +1,4 @@
-"""The notebooks find their files from any working directory (reflexlib.paths).
+"""The notebooks find their files from any working directory (reflexlib.study.paths).
 
 The workflow's paths are relative to the repository root; a notebook run elsewhere (Jupyter
 started in notebooks/ or in a run's notebooks/, papermill from a temporary folder) resolves them
@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 import reflexlib
-from reflexlib.paths import MARKERS, notebook_run, repo_root, resolve
+from reflexlib.study.paths import MARKERS, notebook_run, repo_root, resolve
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN = "results/published"

@@ -1,10 +1,10 @@
-"""reflexlib.provenance: the commit that ran, and a tree dirty only when code differs (results/
+"""reflexlib.study.provenance: the commit that ran, and a tree dirty only when code differs (results/
 are outputs)."""
 import subprocess
 
 import pytest
 
-from reflexlib.provenance import git_state, manifest
+from reflexlib.study.provenance import git_state, manifest
 
 
 def git(repo, *args):

@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reflexlib.params import BOUNDS, INDEX, N, NAMES
-from reflexlib.pwls import (Modulator, SpanWarning, fit_modulator, fit_record_path, local_mean_cot,
+from reflexlib.physics.params import BOUNDS, INDEX, N, NAMES
+from reflexlib.modulator.pwls import (Modulator, SpanWarning, fit_modulator, fit_record_path, local_mean_cot,
                             outside_span, pwls_weights)
 
 PUBLISHED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "published"
@@ -350,7 +350,7 @@ def test_generated_gait_warns_outside_the_span():
     """The quick modulator at 1.0 m/s (its data: 1.125-1.367 m/s) warns, naming span and target;
     inside the span, or with the span unknown, it does not (a 5-step protocol: only the warning
     is tested here)."""
-    from reflexlib.gait import GaitProtocol, generated_gait
+    from reflexlib.modulator.gait import GaitProtocol, generated_gait
     mod = Modulator.read_csv(QUICK / "normal" / "modulators" / "seed1_A1.csv")
     short = GaitProtocol(retries=0, max_steps=5)
     with pytest.warns(SpanWarning, match=r"generated_gait: target 1 m/s .* 1\.125-1\.367 m/s"):
@@ -366,7 +366,7 @@ def test_speed_control_and_gait_sweep_warn_outside_the_span():
     """speed_control warns for a schedule's extreme commands outside the span, gait_sweep once per
     span for each target outside it (here, as errors, before anything is simulated); within the
     span neither warns (a 1-step switch and 5-step gaits)."""
-    from reflexlib.gait import GaitProtocol, gait_sweep, speed_control
+    from reflexlib.modulator.gait import GaitProtocol, gait_sweep, speed_control
     mod = Modulator.read_csv(QUICK / "normal" / "modulators" / "seed1_A1.csv")
     short = GaitProtocol(retries=0, max_steps=5, switch_x=1e-4, measure_from=1e-4, measure_to=1.0)
     with warnings.catch_warnings():

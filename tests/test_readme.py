@@ -45,7 +45,7 @@ def test_agrees_reads_numbers_to_their_last_digit():
 def test_library_example_runs_as_written(code):
     """Run from the repository root (as the README says) with a target outside a modulator's data
     span an error; every number a print's comment gives is printed."""
-    prelude = ("import warnings\nfrom reflexlib.pwls import SpanWarning\n"
+    prelude = ("import warnings\nfrom reflexlib.modulator.pwls import SpanWarning\n"
                "warnings.simplefilter('error', SpanWarning)\n")
     r = subprocess.run([sys.executable, "-c", prelude + code], cwd=ROOT, capture_output=True,
                        text=True, timeout=600)

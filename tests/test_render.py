@@ -1,4 +1,4 @@
-"""Tests of reflexlib.render (headless frames, strips, videos) and reflexlib.view.LiveWalker.
+"""Tests of reflexlib.viz.render (headless frames, strips, videos) and reflexlib.modulator.live.LiveWalker.
 
 Rendering tests skip, with the reason, when no headless OpenGL backend works here
 (``RenderUnavailable``); the LiveWalker tests need no GL and no window.
@@ -10,13 +10,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reflexlib import params as P
-from reflexlib import gl as GL
-from reflexlib import render as R
-from reflexlib.gait import GaitProtocol, generated_gait
-from reflexlib.pwls import Modulator
-from reflexlib.sim import CONTROL_DT
-from reflexlib.view import KEY_DOWN, KEY_R, KEY_SPACE, KEY_UP, LiveWalker
+from reflexlib.physics import params as P
+from reflexlib.viz import gl as GL
+from reflexlib.viz import render as R
+from reflexlib.modulator.gait import GaitProtocol, generated_gait
+from reflexlib.modulator.pwls import Modulator
+from reflexlib.physics.sim import CONTROL_DT
+from reflexlib.viz.view import KEY_DOWN, KEY_R, KEY_SPACE, KEY_UP, LiveWalker
 
 SHORT = GaitProtocol(switch_x=1.0, measure_from=1.5, measure_to=3.5)   # about 3 s of walking
 
@@ -240,7 +240,7 @@ def test_live_walker_keys_pause_and_reset():
 
 
 def test_view_main_without_display(monkeypatch, capsys):
-    from reflexlib import view
+    from reflexlib.viz import view
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr(view.sys, "platform", "linux")
@@ -277,7 +277,7 @@ class FakeViewer:
 
 def test_viewer_loop_paces_in_real_time():
     import time
-    from reflexlib import view
+    from reflexlib.viz import view
     lw = LiveWalker(constant_modulator(), speed=1.25)
     fake = FakeViewer(frames=30)                 # 30 frames at 60 Hz: 0.5 s
     t0 = time.perf_counter()
@@ -292,7 +292,7 @@ def test_viewer_loop_paces_in_real_time():
 
 def test_viewer_loop_follows_a_viewer_reset():
     import mujoco
-    from reflexlib import view
+    from reflexlib.viz import view
     lw = LiveWalker(None)
 
     def backspace(v):        # the viewer's own Backspace: mj_resetData behind the controller

@@ -15,11 +15,12 @@ import pandas as pd
 import pytest
 
 import reflexlib
-from reflexlib import params as P
+from reflexlib.physics import params as P
 from reflexlib.search import (DATASET_COLUMNS, MAX_REDRAWS, MIN_POPSIZE, ChainSettings, CheckpointMismatch,
-                              _es_seed, noise_seed, ask_in_bounds, read_dataset, carry_over, chain_targets,
+                              noise_seed, ask_in_bounds, read_dataset, carry_over, chain_targets,
                               new_strategy, run_chain, sampling_covariance)
-from reflexlib.trial import Setup, evaluate
+from reflexlib.search.sampler import _es_seed
+from reflexlib.physics.trial import Setup, evaluate
 
 TINY = dict(targets=(1.3, 1.4), generations=3, popsize=6, mu=3, seed=4,
             setup=Setup(T=250, noise_start=100))
@@ -351,7 +352,7 @@ def test_corrupt_checkpoint_names_the_file_and_the_choices(tmp_path, content):
 
 def test_changed_physics_fingerprint_is_refused(tmp_path, monkeypatch):
     """A checkpoint records the bits of two short trials; code that computes others may not resume."""
-    import reflexlib.search as S
+    import reflexlib.search.chain as S
     _interrupted(tmp_path)
     real = S.physics_fingerprint
 
@@ -371,8 +372,8 @@ def test_changed_physics_fingerprint_is_refused(tmp_path, monkeypatch):
 def test_other_blas_kernels_resume_with_a_note(tmp_path, monkeypatch):
     """A chain begun on other OpenBLAS kernels resumes (the physics is the same) and says that
     its search's last bits now differ; a checkpoint records the kernels it began with."""
-    import reflexlib.search as S
-    from reflexlib.fingerprint import blas_core
+    import reflexlib.search.checkpoint as S
+    from reflexlib.environment import blas_core
     _interrupted(tmp_path)
     ck = tmp_path / "checkpoint.pkl"
     state = pickle.loads(ck.read_bytes())
@@ -388,7 +389,7 @@ def test_other_blas_kernels_resume_with_a_note(tmp_path, monkeypatch):
 @pytest.mark.skipif(not reflexlib._cpu_has("avx2", "fma"), reason="needs an x86-64 CPU with AVX2 and FMA")
 def test_reflexlib_pins_the_blas_kernels_before_numpy_loads():
     env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")}
-    code = ("import reflexlib, numpy, os; from reflexlib.fingerprint import blas_core; "
+    code = ("import reflexlib, numpy, os; from reflexlib.environment import blas_core; "
             "print(blas_core(), os.environ['NPY_DISABLE_CPU_FEATURES'], sep='|')")
     run = lambda e: subprocess.run([sys.executable, "-c", code], env=e, capture_output=True,
                                    text=True, check=True).stdout.strip().split("|")
@@ -397,7 +398,7 @@ def test_reflexlib_pins_the_blas_kernels_before_numpy_loads():
 
 
 def test_physics_fingerprint_is_fixed_and_sees_the_setup():
-    from reflexlib.fingerprint import physics_fingerprint
+    from reflexlib.physics.fingerprint import physics_fingerprint
     a, b = physics_fingerprint(Setup()), physics_fingerprint(Setup())
     assert a == b and set(a) == {"noise-free", "noisy"}
     assert a["noise-free"] != a["noisy"]
@@ -476,14 +477,14 @@ def test_status_of_a_stopped_and_of_a_finished_chain(tmp_path):
 
 def test_each_run_logs_its_machine(tmp_path):
     """The chain's log says where each run computed (the study spans machines): host, CPU, kernels."""
-    from reflexlib.fingerprint import blas_core, cpu_model
+    from reflexlib.environment import blas_core, cpu_model
     log = _StopAt("never")
     run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=log)
     first = "".join(log.lines).splitlines()[0]
     assert first.startswith("run on ") and cpu_model() in first and f"OpenBLAS {blas_core()} kernels" in first
     assert re.search(r", started \d{4}-\d\d-\d\d \d\d:\d\d UTC$", first)
     # the dataset tables read it back: the run's CPU for each of its generations
-    from reflexlib.datasets import chain_runs
+    from reflexlib.report.datasets import chain_runs
     conv = pd.read_csv(tmp_path / "convergence.csv")
     runs = chain_runs(f"{ChainSettings(**TINY).trials} trials: {ChainSettings(**TINY)}\n" + "".join(log.lines), conv)
     assert runs == [{"run": 1, "cpu": cpu_model(), "first_row": 0}] and len(conv) > 0
@@ -494,7 +495,7 @@ def test_a_target_without_walkers_keeps_the_dataset_numeric(tmp_path):
     and one written before it was (columns of objects, as 0.8 m/s of normal seed 1 down) is read
     typed, so a dataset with it keeps float parameters and measures. The other parts' bytes are
     those the untyped writer gave (the committed chains' hashes hold)."""
-    from reflexlib.search import DATASET_COLUMNS, DATASET_DTYPES, _frame, read_part, write_parquet
+    from reflexlib.search.dataset import DATASET_COLUMNS, DATASET_DTYPES, _frame, read_part, write_parquet
     rows = [[0.5] * len(P.NAMES) + [1.2, 0.5, -10.0, 6.0, 1.2, g, i, 1, "down", "normal"]
             for g in range(2) for i in range(3)]
     write_parquet(_frame(rows), tmp_path / "00_target_1.200.parquet")

@@ -21,7 +21,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from reflexlib.datasets import WALL_TIME_COLUMNS
+from reflexlib.report.datasets import WALL_TIME_COLUMNS
 
 import slurm_cluster
 from job_logs import failed_job_logs

@@ -1,4 +1,4 @@
-"""Start gaits for conditions the paper did not run (reflexlib.start): start files, the search on
+"""Start gaits for conditions the paper did not run (reflexlib.search.start): start files, the search on
 tiny budgets (found, or stopped with its message), the workflow's start resolution, and the
 committed start of the quick profile's body90."""
 from pathlib import Path
@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from reflexlib import cli
-from reflexlib import params as P
-from reflexlib.fingerprint import physics_fingerprint
-from reflexlib.model import Body
-from reflexlib.start import (StartNotFound, StartSettings, find_start, known_starts, read_start,
+from reflexlib.physics import params as P
+from reflexlib.physics.fingerprint import physics_fingerprint
+from reflexlib.physics.model import Body
+from reflexlib.search.start import (StartNotFound, StartSettings, find_start, known_starts, read_start,
                              write_start)
 from reflexlib.study import condition
-from reflexlib.trial import REFERENCE_VECTORS, SETUPS, Setup, evaluate
+from reflexlib.physics.trial import REFERENCE_VECTORS, SETUPS, Setup, evaluate
 
 ROOT = Path(__file__).resolve().parents[1]
 #: noise seeds of the tests' own trials: not the search's (seed, 1, g) nor its check's (seed, 2, i)

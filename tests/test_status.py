@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from reflexlib.progress import PLAN, Reporter, progress_line, study_status, write_plan
+from reflexlib.search.progress import PLAN, Reporter, progress_line, study_status, write_plan
 from reflexlib.search import run_chain
 from reflexlib.study import condition
 from test_workflow import checkout, snakemake  # noqa: F401  (fixtures: a copy of the checkout)
@@ -188,7 +188,7 @@ def test_a_lock_of_another_host_falls_back_on_the_logs_age(partly, tmp_path):
     """A lock file whose holder names another host (a chain run over NFS) is not in this host's
     table of locks: the chain counts as running while its logs grew within RUNNING_WINDOW s."""
     import shutil
-    from reflexlib.progress import RUNNING_WINDOW, lock_held
+    from reflexlib.search.progress import RUNNING_WINDOW, lock_held
     root = tmp_path / "results"
     shutil.copytree(partly[0], root)
     folder = root / "normal" / "chains" / "seed1_down"
@@ -255,7 +255,7 @@ def test_status_times_come_from_the_chains_records(tmp_path):
     """When a chain's last generation ended is its last run's start (its `run on ..., started`
     line) plus the seconds of that run's generations: the same whatever the files' dates (a
     clone dates them by their commit, a copy by the copy); a run that logged no start says so."""
-    from reflexlib.progress import last_generation_time
+    from reflexlib.search.progress import last_generation_time
     out = tmp_path / "results" / "normal" / "chains" / "seed1_up"
     _chain_with_runs(out, [("2026-12-21 10:00", None, [30.0] * 10), ("2026-12-21 12:00", 10, [60.0] * 10)])
     end = time.mktime(time.strptime("2026-12-21 12:10", "%Y-%m-%d %H:%M")) - time.timezone
@@ -345,7 +345,7 @@ def test_gait_job_eta_from_its_log(tmp_path):
     """A gait job's ETA is its gaits left at the rate since its log's first line (cached gaits
     come first, at 0 s); one line, or lines without seconds, tell no rate, and a finished job
     has no ETA."""
-    from reflexlib.progress import _items_done, items_eta
+    from reflexlib.search.progress import _items_done, items_eta
     log = tmp_path / "gaits.log"
     log.write_text("100/400 gaits, 0 s\n120/400 gaits, 10 s\n140/400 gaits, 20 s\n")
     assert _items_done(log) == (140, 400, 130.0)             # 2 gaits/s, 260 left

@@ -1,11 +1,11 @@
-"""reflexlib.swaps: the samples per chain target and per speed that say which chain a dataset's
+"""reflexlib.modulator.swaps: the samples per chain target and per speed that say which chain a dataset's
 modulator falls by (the refits themselves run generated gaits: the workflow's rule chain_swaps)."""
 import numpy as np
 import pandas as pd
 import pytest
 
-from reflexlib import params as P
-from reflexlib.swaps import samples_by_target, speed_bins
+from reflexlib.physics import params as P
+from reflexlib.modulator.swaps import samples_by_target, speed_bins
 
 
 def samples(chain, target, n, speed, cot, at=0.5):

@@ -1,4 +1,4 @@
-"""The transitions study (reflexlib.transitions) and the run_gait options it adds.
+"""The transitions study (reflexlib.modulator.transitions) and the run_gait options it adds.
 
 The golden values below were taken from ``gait.run_gait`` *before* the transitions study added its
 options to it (commit of this file): every existing path (generated gaits, speed control) must
@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reflexlib.gait import GaitProtocol, Schedule, generated_gait, speed_control
-from reflexlib.pwls import Modulator
+from reflexlib.modulator.gait import GaitProtocol, Schedule, generated_gait, speed_control
+from reflexlib.modulator.pwls import Modulator
 
 PUBLISHED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "published"
 
@@ -63,7 +63,7 @@ import math  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from reflexlib import transitions as T  # noqa: E402
-from reflexlib.gait import STRIKE_MIN_SWING  # noqa: E402
+from reflexlib.modulator.gait import STRIKE_MIN_SWING  # noqa: E402
 
 #: a short study: 5 s to walk after the target reached v2, shorter baselines
 TINY = T.TransitionSettings(pairs=((0.8, 1.2),), both_directions=False, rates=(0.05, T.STEP),

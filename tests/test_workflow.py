@@ -18,7 +18,7 @@ import pytest
 
 from job_logs import failed_job_logs
 
-from reflexlib import claims
+from reflexlib.report import claims
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
@@ -337,7 +337,7 @@ def dry_run(repo: Path, *args) -> tuple[dict, str]:
 
 def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     """results/published is committed up to date: a fresh clone's dry run plans nothing
-    (reflexlib.checkout), and a real change there (a script or a notebook edited, a config file)
+    (reflexlib.study.checkout), and a real change there (a script or a notebook edited, a config file)
     still reruns its jobs."""
     repo = fresh_clone(tmp_path)
     published = ("--configfile", "profiles/published.yaml")
@@ -380,7 +380,7 @@ def planned_jobs(out: str) -> set:
 
 def clone_of_the_study(tmp_path, name: str) -> Path:
     """A fresh clone of the committed study (../shared beside it as the config expects). Code
-    committed after the run makes the jobs it runs again, by design (reflexlib.checkout); this
+    committed after the run makes the jobs it runs again, by design (reflexlib.study.checkout); this
     clone is about the dating, so where the repository's last commit under results/ is older
     than its code's, a commit of an empty file under results/ makes the run the newest again."""
     repo = git_clone(ROOT, tmp_path / name / "repo")
@@ -404,7 +404,7 @@ def test_a_fresh_clone_plans_the_work_not_done_whatever_ran_first(tmp_path):
     of the README's main command (config.yaml), run first, plans the unfinished chains and what
     follows from them, and nothing the normal condition has done: no normal chain, merge,
     modulator, gait table, figure trace or transition table (Snakemake has no records in a clone:
-    the dates of reflexlib.checkout decide; the fits and the notebooks read the chains' parts,
+    the dates of reflexlib.study.checkout decide; the fits and the notebooks read the chains' parts,
     not the merged working copy, which is not committed and which nothing in the plan needs). The
     same command after the normal and the published profiles ran first plans the same jobs, and
     those profiles plan nothing."""

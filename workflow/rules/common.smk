@@ -4,7 +4,7 @@ import json
 import os
 import shlex
 
-from reflexlib.figure_runs import run_names
+from reflexlib.modulator.figure_runs import run_names
 from reflexlib.study import FAMILIES, condition, format_A
 
 R = config["results"]
@@ -32,7 +32,7 @@ for _name in RUN:
         raise ValueError(f"config: {_e}") from None
 #: the conditions that search for their datasets (the others come with given modulators)
 SEARCHED = [c for c in RUN if not COND[c].modulators]
-#: the conditions whose start gait rule start finds before their chains (reflexlib.start)
+#: the conditions whose start gait rule start finds before their chains (reflexlib.search.start)
 FOUND_START = [c for c in SEARCHED if COND[c].start_search is not None]
 
 
@@ -139,7 +139,7 @@ def get_modulator(cond, seed, A):
 
 def figure_run_summaries(wildcards=None):
     """The summary table of every dataset's traced runs of the figure condition (rule
-    figure_traces, reflexlib.figure_runs), in seed order: notebooks 03 and 05 draw the first."""
+    figure_traces, reflexlib.modulator.figure_runs), in seed order: notebooks 03 and 05 draw the first."""
     return [f"{R}/{FIG}/figure_runs/dataset{s}/summary.csv" for s in seeds(FIG)]
 
 
@@ -170,7 +170,7 @@ def shown(path, caption, category):
     return report(path, caption=f"../report/{caption}.rst", category=category)
 
 
-# The study's progress on the terminal (reflexlib.progress): the plan of this run, from its jobs,
+# The study's progress on the terminal (reflexlib.search.progress): the plan of this run, from its jobs,
 # then a line every progress_interval seconds from the Snakemake process itself (onstart: in the
 # Snakefile; never for a dry run, --report or a cluster job, which run no hooks).
 #: the kinds of product the progress line counts, by the rule that writes them
@@ -193,10 +193,10 @@ def study_chains():
 
 
 def write_study_plan(jobs):
-    """Write this run's plan (reflexlib.progress.write_plan): each chain job with its planned
+    """Write this run's plan (reflexlib.search.progress.write_plan): each chain job with its planned
     trials, every chain of the study, and the first output of every other job of PLAN_KINDS (a
     gait table with its log)."""
-    from reflexlib.progress import write_plan
+    from reflexlib.search.progress import write_plan
     chains, products = {}, {k: [] for k in PLAN_KINDS.values()}
     for job in jobs:
         name, w = job.rule.name, job.wildcards
@@ -215,7 +215,7 @@ def write_study_plan(jobs):
 def start_progress(jobs, interval):
     """Plan, then report every ``interval`` s (0: no progress lines) through Snakemake's log."""
     from snakemake.logging import logger
-    from reflexlib.progress import Reporter
+    from reflexlib.search.progress import Reporter
     try:
         write_study_plan(jobs)
     except OSError as e:            # the plan only serves the progress lines: the run goes on

@@ -4,7 +4,7 @@
 
 import json
 
-from reflexlib.checkout import settle_checkout
+from reflexlib.study.checkout import settle_checkout
 
 NB = f"{R}/notebooks"
 FIGS = f"{R}/figures"
@@ -13,7 +13,7 @@ TABS = f"{R}/tables"
 # A fresh clone dates every file by its checkout: give the committed files the age of their
 # commits (the run's files: the run's last commit), so that a committed, up-to-date run plans no
 # job (while Snakemake has no records here; what a config other than the run's changes is made
-# again: reflexlib.checkout)
+# again: reflexlib.study.checkout)
 settle_checkout(workflow.basedir, R, config, workflow.configfiles)
 
 
@@ -97,7 +97,7 @@ rule nb_pwls:
 
 
 rule figure_traces:
-    """The traced runs of Figs 7-9 and 15-17 of one dataset (reflexlib.figure_runs), so that
+    """The traced runs of Figs 7-9 and 15-17 of one dataset (reflexlib.modulator.figure_runs), so that
     notebooks 03 and 05 only plot: every dataset's, the first drawn, all judged (n = datasets)."""
     input:
         base=lambda w: get_modulator(FIG, w.seed, format_A(1)),
@@ -124,7 +124,7 @@ SWAP_TABLES = [f"{TABS}/{n}.csv" for n in ("chain_swaps", "samples_by_target", "
 
 
 rule chain_swaps:
-    """Beyond the paper (reflexlib.swaps): the A = 1 gaits of dataset chain_swaps.dataset refitted
+    """Beyond the paper (reflexlib.modulator.swaps): the A = 1 gaits of dataset chain_swaps.dataset refitted
     with each other dataset's up or down chain, and every dataset's samples per chain target and
     per speed, beside the published logs (REPORT.md: why that dataset's modulator walks worst)."""
     input:

@@ -6,7 +6,7 @@ rule modulator:
         lambda w: get_modulator_source(w.cond, w.seed, w.A),
     output:
         csv=f"{R}/{{cond}}/modulators/seed{{seed}}_A{{A}}.csv",
-        # the fit's record (A, M, samples, speed span of the data): reflexlib.pwls.fit_record_path
+        # the fit's record (A, M, samples, speed span of the data): reflexlib.modulator.pwls.fit_record_path
         fit=f"{R}/{{cond}}/modulators/seed{{seed}}_A{{A}}.fit.json",
     log:
         f"{R}/logs/modulator_{{cond}}_seed{{seed}}_A{{A}}.log",

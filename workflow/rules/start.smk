@@ -1,5 +1,5 @@
 # Beyond the paper: a condition whose start gait is not given (start: search, or auto on a body or
-# delay the paper did not run) gets one found before its chains (reflexlib.start), written to
+# delay the paper did not run) gets one found before its chains (reflexlib.search.start), written to
 # <results>/<condition>/start.csv with the search's log beside it. A start not found within
 # start_search.generations fails this job with a message naming the best distance reached; no
 # start.csv is written, so no chain (and nothing downstream) runs on a non-walking start.

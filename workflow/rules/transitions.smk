@@ -1,4 +1,4 @@
-# Beyond the paper: how fast can a modulator change the walker's speed? (reflexlib.transitions)
+# Beyond the paper: how fast can a modulator change the walker's speed? (reflexlib.modulator.transitions)
 # One job per studied modulator (the figure condition's first dataset, each A of
 # config["transitions"]["A"]), then notebook 07 for the figures and tables. Included before
 # figures.smk, whose report rule waits for notebook 07.

@@ -1,4 +1,4 @@
-"""Rule chain_swaps: which chain makes a dataset's modulator walk badly (reflexlib.swaps; beyond
+"""Rule chain_swaps: which chain makes a dataset's modulator walk badly (reflexlib.modulator.swaps; beyond
 the paper): the A = 1 gaits of the dataset refitted with each other dataset's up or down chain,
 and the samples per chain target and per speed of every dataset, beside the published logs."""
 import time
@@ -6,10 +6,10 @@ import time
 import numpy as np
 import pandas as pd
 
-from reflexlib.paths import resolve
+from reflexlib.study.paths import resolve
 from reflexlib.search import read_dataset
 from reflexlib.study import condition
-from reflexlib.swaps import samples_by_target, speed_bins, swap_gaits
+from reflexlib.modulator.swaps import samples_by_target, speed_bins, swap_gaits
 
 
 def main(sm):

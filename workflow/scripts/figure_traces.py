@@ -1,8 +1,8 @@
-"""Rule figure_traces: one dataset's traced runs that notebooks 03 and 05 read (reflexlib.figure_runs)."""
+"""Rule figure_traces: one dataset's traced runs that notebooks 03 and 05 read (reflexlib.modulator.figure_runs)."""
 import time
 
-from reflexlib.figure_runs import figure_runs, write_runs
-from reflexlib.pwls import Modulator
+from reflexlib.modulator.figure_runs import figure_runs, write_runs
+from reflexlib.modulator.pwls import Modulator
 from reflexlib.study import condition
 
 

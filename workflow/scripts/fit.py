@@ -2,13 +2,13 @@
 dataset's two chains, or a given modulator (a condition with ``modulators:``, e.g. the paper's
 published ones), checked and copied.
 
-Beside the CSV goes the fit's record (``reflexlib.pwls.fit_record_path``): A, M, samples and the
+Beside the CSV goes the fit's record (``reflexlib.modulator.pwls.fit_record_path``): A, M, samples and the
 speed span of the data, so gaits outside it warn. A given modulator keeps the record it came with
 (none for the published files: span unknown)."""
 import warnings
 from pathlib import Path
 
-from reflexlib.pwls import Modulator, fit_modulator
+from reflexlib.modulator.pwls import Modulator, fit_modulator
 from reflexlib.search import read_dataset
 from reflexlib.study import condition
 

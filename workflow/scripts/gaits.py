@@ -1,8 +1,8 @@
 """Rule gaits: the generated gaits of one gait family of one dataset (docs/protocol.md §3–§4)."""
 import time
 
-from reflexlib.gait import gait_sweep
-from reflexlib.pwls import Modulator
+from reflexlib.modulator.gait import gait_sweep
+from reflexlib.modulator.pwls import Modulator
 from reflexlib.study import condition, families, format_A
 
 

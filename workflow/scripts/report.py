@@ -1,6 +1,6 @@
 """Rule report: REPORT.md (a verdict for every claim of the paper, then each figure beside the
-paper's claim and our number), tables/claims.csv (the verdicts, reflexlib.claims) and
-manifest.json (reflexlib.provenance)."""
+paper's claim and our number), tables/claims.csv (the verdicts, reflexlib.report.claims) and
+manifest.json (reflexlib.study.provenance)."""
 import json
 from dataclasses import asdict
 from pathlib import Path
@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from reflexlib import analysis, claims
-from reflexlib.provenance import manifest
+from reflexlib import analysis
+from reflexlib.report import claims
+from reflexlib.study.provenance import manifest
 from reflexlib.study import condition
 
 sm = snakemake  # noqa: F821
@@ -68,7 +69,7 @@ Path(sm.output.manifest).write_text(json.dumps(man, indent=1))
 
 def provenance_line(man) -> str:
     """The commit that ran (HEAD when this report was made), the last commit that changed code,
-    and whether tracked files outside results/ differ from it (reflexlib.provenance)."""
+    and whether tracked files outside results/ differ from it (reflexlib.study.provenance)."""
     if man["commit"] is None:
         return f"- commit unknown (not a git checkout), {man['date']}"
     code = ("" if man["code_commit"] in (None, man["commit"])
@@ -95,7 +96,7 @@ s = ["# Reproduction report\n",
      f"Snakemake benchmarks): {sum(durations.values()) / 60:.1f} min over {len(durations)} timed jobs; "
      "see `manifest.json`\n"]
 
-# The verdicts (reflexlib.claims): the condition that plays the paper's normal one
+# The verdicts (reflexlib.report.claims): the condition that plays the paper's normal one
 run = sm.config["run"]
 NORMAL = "normal" if "normal" in run else sm.config["figure_condition"]
 HAS_DATASETS = condition(sm.config, NORMAL).modulators is None
@@ -397,7 +398,7 @@ hl = (pd.read_csv(hl_path, dtype={"fastest_rate": str, "fastest_rate_all_slower"
 s += ["## Beyond the paper — how fast can the modulator change speed? (notebook 07)\n",
       "The paper ramps the target at 0.05 m/s² (about 20 s for 1 m/s); humans change speed by 1 m/s in "
       "under 2 s. From a steady gait at v1, the target goes to v2 at each rate, with each way of "
-      "applying P(v), from several start phases within a stride (`reflexlib.transitions`). Fastest "
+      "applying P(v), from several start phases within a stride (`reflexlib.modulator.transitions`). Fastest "
       "rate at which every transition succeeds, per strategy:\n"]
 
 

@@ -1,8 +1,8 @@
-"""Rule start: find the start gait of a condition (reflexlib.start), or fail with the search's
+"""Rule start: find the start gait of a condition (reflexlib.search.start), or fail with the search's
 message (the best distance reached); the log beside start.csv says how it was found."""
 import sys
 
-from reflexlib.start import StartNotFound, find_start, write_start
+from reflexlib.search.start import StartNotFound, find_start, write_start
 from reflexlib.study import condition
 
 

@@ -1,9 +1,9 @@
-"""Rule transitions: the speed-transition study of one modulator (reflexlib.transitions)."""
+"""Rule transitions: the speed-transition study of one modulator (reflexlib.modulator.transitions)."""
 import time
 
-from reflexlib.pwls import Modulator
+from reflexlib.modulator.pwls import Modulator
 from reflexlib.study import condition
-from reflexlib.transitions import TransitionSettings, run_study
+from reflexlib.modulator.transitions import TransitionSettings, run_study
 
 
 def main(sm):

@@ -1,0 +1,12 @@
+"""The study: its conditions as data (:mod:`~reflexlib.study.conditions`, the config → Setup,
+chains, modulator families), where notebooks find the repository (:mod:`~reflexlib.study.paths`),
+a run's manifest (:mod:`~reflexlib.study.provenance`) and a fresh clone's file dates
+(:mod:`~reflexlib.study.checkout`). The names below are the package's API
+(``reflexlib.study.condition``)."""
+from .conditions import (CONFIG_SCHEMA, FAMILIES, PAPER_STARTS, REPLACED_JSON, Condition, ReplacedChain,
+                         body_from_config, check_config, condition, config_errors, families, format_A,
+                         read_replaced, replaced_chains, start_of)
+
+__all__ = ["Condition", "ReplacedChain", "condition", "body_from_config", "families", "format_A",
+           "check_config", "config_errors", "CONFIG_SCHEMA",
+           "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "read_replaced", "replaced_chains", "start_of"]

@@ -1,0 +1,356 @@
+"""The study's conditions as data: a config mapping → Setup, chains, modulator families.
+
+``config.yaml`` (validated against ``workflow/schemas/config.schema.yaml``) names each condition
+by a preset of :data:`reflexlib.physics.trial.PRESETS` (body, start vector, delays, cost weights; its own
+``body``, ``start``, ``delay_factor`` or ``cost`` override them), seeds, chain targets,
+generations, λ, A values, gait targets and the ∫CoT speed range; :func:`condition` turns one of them into plain objects the
+workflow's scripts pass to :mod:`reflexlib.search`, :mod:`reflexlib.modulator.pwls` and
+:mod:`reflexlib.modulator.gait`. The four of the paper are the defaults (docs/protocol.md §4, Fig 18).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..physics import params as P
+from ..physics.controller import DELAYS
+from ..modulator.gait import GaitProtocol
+from ..physics.model import BODIES, Body
+from .paths import resolve
+from ..search import ChainSettings, speed_targets
+from ..search.start import StartSettings
+from ..physics.trial import Setup
+
+__all__ = ["Condition", "ReplacedChain", "condition", "body_from_config", "families", "format_A",
+           "check_config", "config_errors", "CONFIG_SCHEMA",
+           "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "read_replaced", "replaced_chains", "start_of"]
+
+#: Gait families of one dataset: the A series (Fig 10), the 56 single substitutions (Figs 11–12),
+#: the circuits (Fig 14).
+FAMILIES = ("A", "substitution", "circuits")
+#: a condition's record of its chains that lost walking and their replacements, in its chains folder
+REPLACED_JSON = "replaced.json"
+
+
+def body_from_config(spec) -> Body:
+    """"normal", "short", or a mapping {scale, [mass, l0, name]} (a body scaled uniformly)."""
+    if isinstance(spec, str):
+        if spec not in BODIES:
+            raise ValueError(f"unknown body {spec!r}; known: {sorted(BODIES)} or {{scale: ...}}")
+        return BODIES[spec]
+    spec = dict(spec)
+    scale = float(spec.pop("scale"))
+    if "l0" in spec:
+        spec["l0"] = tuple(spec["l0"])
+    return Body.scaled(scale, **spec)
+
+
+def format_A(A: float) -> str:
+    """A in file names and tables: 1, 10, 100, 1e4, 1e6."""
+    A = float(A)
+    if A == int(A) and A < 1000:
+        return str(int(A))
+    return f"{A:.0e}".replace("e+0", "e").replace("e+", "e")
+
+
+@dataclass(frozen=True)
+class ReplacedChain:
+    """A dataset's chain that lost walking and the chain of another seed that stands in for it
+    (:func:`replaced_chains`; README, "A chain can lose walking")."""
+
+    dataset: int
+    chain: str
+    seed: int
+    why: str
+
+    @property
+    def lost(self) -> str:
+        """The lost chain's folder name."""
+        return f"seed{self.dataset}_{self.chain}"
+
+    @property
+    def replacement(self) -> str:
+        """The folder name of the chain that stands in for it."""
+        return f"seed{self.seed}_{self.chain}"
+
+
+@dataclass(frozen=True)
+class Condition:
+    name: str
+    setup: Setup
+    seeds: tuple
+    chains: dict
+    generations: int
+    popsize: int
+    mu: int
+    sigma0: float
+    A: tuple
+    M: int
+    degree: int
+    gait_targets: tuple
+    cot_range: tuple
+    max_miss: float
+    substitution: bool
+    protocol: GaitProtocol = field(default_factory=GaitProtocol)
+    #: given modulators {A: CSV path} instead of a search (e.g. the paper's published ones)
+    modulators: dict | None = None
+    #: the start search's settings (config start_search) when rule start finds the start gait
+    start_search: dict | None = None
+    #: chains that lost walking, each with the chain of another seed that stands in for it
+    replaced: tuple = ()
+
+    def chain_seed(self, dataset: int, direction: str) -> int:
+        """The seed of the ``direction`` chain of dataset ``dataset``: the dataset's own seed, or
+        its replacement's (:class:`ReplacedChain`)."""
+        for r in self.replaced:
+            if r.dataset == int(dataset) and r.chain == direction:
+                return r.seed
+        return int(dataset)
+
+    def chain_folders(self, dataset: int) -> dict:
+        """``{direction: folder name}`` of the chains dataset ``dataset`` merges (docs/protocol.md §1)."""
+        return {d: f"seed{self.chain_seed(dataset, d)}_{d}" for d in ("up", "down")}
+
+    def chain_settings(self, seed: int, direction: str) -> ChainSettings:
+        return ChainSettings(targets=self.chains[direction], generations=self.generations,
+                             popsize=self.popsize, mu=self.mu, sigma0=self.sigma0, seed=int(seed),
+                             chain=direction, setup=self.setup)
+
+    @property
+    def A_max(self) -> float:
+        return max(self.A)
+
+    def start_settings(self) -> StartSettings:
+        """The start search of this condition (reflexlib.search.start): its setup and trials, the cost
+        at the mean of its two first chain targets, the config's start_search."""
+        if self.start_search is None:
+            raise ValueError(f"condition {self.name}: its start is given ({self.setup.start}), not searched")
+        target = round((self.chains["up"][0] + self.chains["down"][0]) / 2, 6)
+        return StartSettings(setup=self.setup, target=target, **self.start_search)
+
+
+#: The paper's start vectors by (body, delays) (docs/controller.md); "auto" takes them.
+PAPER_STARTS = {("normal", DELAYS): "normal", ("short", DELAYS): "short_body",
+                ("normal", tuple(2 * k for k in DELAYS)): "double_delay"}
+
+
+def start_of(start: str, body, delays: tuple, name: str, results: str) -> tuple:
+    """(Setup.start, searched) of condition ``name`` with config ``start``, its body (a name or a
+    Body) and delays: a named vector or a CSV path as given; for "search", and for "auto" on a
+    body or delays the paper did not run, the file ``<results>/<name>/start.csv`` rule start
+    writes; "auto" on the paper's body and delays, the paper's start."""
+    paper = PAPER_STARTS.get((body, tuple(delays))) if isinstance(body, str) else None
+    if start == "search" or (start == "auto" and paper is None):
+        return f"{results}/{name}/start.csv", True
+    return (paper if start == "auto" else start), False
+
+
+#: At most this many targets per chain (the paper's have 8 and 9).
+MAX_TARGETS = 100
+
+
+def _chains(name: str, ch: dict) -> dict:
+    """The up and down chains' targets of condition ``name`` (config ``chains: {up, down, step}``)."""
+    out = {}
+    for d in ("up", "down"):
+        n = round(abs(ch[d][1] - ch[d][0]) / ch["step"]) + 1
+        if n > MAX_TARGETS:
+            raise ValueError(f"conditions.{name}.chains.step {ch['step']:g} gives {n:,} targets for "
+                             f"the {d} chain {ch[d]} (at most {MAX_TARGETS})")
+        try:
+            out[d] = speed_targets(ch[d][0], ch[d][1], ch["step"])
+        except ValueError as e:
+            raise ValueError(f"conditions.{name}.chains.step: {e} of the {d} chain") from None
+    return out
+
+
+def read_replaced(path) -> tuple:
+    """The :class:`ReplacedChain` entries of the record ``path`` (:data:`REPLACED_JSON`) as
+    written, unchecked against a condition's seeds (``()`` when there is no record); a file that
+    is not such a record raises ValueError naming it."""
+    path = Path(path)
+    if not path.exists():
+        return ()
+    try:
+        return tuple(ReplacedChain(int(e["dataset"]), str(e["chain"]), int(e["seed"]), str(e["why"]))
+                     for e in json.loads(path.read_text())["replaced"])
+    except (ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"{path}: not a record of replaced chains ({type(e).__name__}: {e}); it "
+                         f"holds {{\"replaced\": [{{dataset, chain, seed, why}}, ...]}}") from None
+
+
+def replaced_chains(results, name: str, seeds: tuple) -> tuple:
+    """The :class:`ReplacedChain` entries of condition ``name``: the record
+    ``<results>/<name>/chains/replaced.json`` (:data:`REPLACED_JSON`; README, "A chain can lose
+    walking") where there is one, checked: each replaces a chain of one of ``seeds``' datasets,
+    once, by a seed that is none of the datasets' and no other replacement's. The record is a fact
+    of those results, not a setting: another results folder, or a new condition, has none."""
+    path = resolve(results) / name / "chains" / REPLACED_JSON
+    out = read_replaced(path)
+    used, seen = set(seeds), set()
+    for r in out:
+        where = f"{path}: {r.lost} -> seed {r.seed}"
+        if r.chain not in ("up", "down"):
+            raise ValueError(f"{where}: chain must be up or down, got {r.chain!r}")
+        if r.dataset not in seeds:
+            raise ValueError(f"{where}: dataset {r.dataset} is not one of the seeds {list(seeds)}")
+        if (r.dataset, r.chain) in seen:
+            raise ValueError(f"{where}: {r.lost} is replaced twice")
+        if r.seed in used:
+            raise ValueError(f"{where}: seed {r.seed} is already a dataset's or another "
+                             f"replacement's; a replacement needs a seed of its own")
+        used.add(r.seed)
+        seen.add((r.dataset, r.chain))
+    return out
+
+
+def condition(config: dict, name: str) -> Condition:
+    """The condition ``name`` of a (validated) config."""
+    conds = config["conditions"]
+    if name not in conds:
+        raise ValueError(f"unknown condition {name!r}; the config has {sorted(conds)}")
+    c = conds[name]
+    # The preset (reflexlib.physics.trial.PRESETS) gives body, start, delays and cost weights; the
+    # condition's own keys override it. Its start is then resolved (start_of): "auto" takes the
+    # paper's start for the paper's bodies and delays and a searched one (rule start) for others.
+    kw = {}
+    if "delay_factor" in c:
+        kw["delays"] = tuple(int(c["delay_factor"]) * k for k in DELAYS)
+    if "cost" in c:
+        kw.update({k: float(c["cost"][k]) for k in ("alpha_c", "alpha_v", "alpha_t")})
+    try:
+        if "body" in c:
+            kw["body"] = c["body"] if isinstance(c["body"], str) else body_from_config(c["body"])
+        preset = Setup.named(c.get("setup", "normal"), name=name, T=int(c["trial_steps"]),
+                             noise_start=int(c["noise_start"]), **kw)
+        start, searched = start_of(c.get("start", "auto"), preset.body, preset.delays, name,
+                                   config.get("results", "results"))
+        setup = preset.replace(start=start)
+    except ValueError as e:
+        raise ValueError(f"conditions.{name}: {e}") from None
+    gp = config.get("gait_protocol", {})
+    given = {float(a): str(p) for a, p in c["modulators"].items()} if c.get("modulators") else None
+    A = tuple(sorted(given)) if given else tuple(float(a) for a in c["A"])
+    if 1.0 not in A:
+        raise ValueError(f"conditions.{name}.A must include 1 (the baseline), got {list(A)}")
+    cot_range = tuple(float(v) for v in c["cot_range"])
+    if not cot_range[0] < cot_range[1]:
+        raise ValueError(f"conditions.{name}.cot_range must be [v_min, v_max] with v_min < v_max, "
+                         f"got {list(cot_range)}")
+    chains = {"up": (), "down": ()} if given else _chains(name, c["chains"])
+    degree = int(c["degree"])
+    n_targets = len(chains["up"]) + len(chains["down"])
+    if not given and degree + 1 > n_targets:
+        # a degree-D fit needs D + 1 distinct speeds; a dataset's samples gather around its targets
+        raise ValueError(f"conditions.{name}.degree {degree} is too high for the samples: a "
+                         f"degree-{degree} modulator needs at least {degree + 1} target speeds, "
+                         f"the chains have {n_targets}")
+    seeds = (1,) if given else tuple(int(s) for s in c["seeds"])
+    replaced = () if given else replaced_chains(config.get("results", "results"), name, seeds)
+    cond = Condition(
+        name=name, setup=setup, seeds=seeds, replaced=replaced,
+        chains=chains, generations=int(c["generations"]), popsize=int(c["popsize"]), mu=int(c["mu"]),
+        sigma0=float(c["sigma0"]), A=A, M=int(c["M"]), modulators=given,
+        degree=degree, gait_targets=tuple(float(v) for v in c["gait_targets"]),
+        cot_range=cot_range, max_miss=float(c["max_miss"]),
+        substitution=bool(c["substitution"]), protocol=GaitProtocol(**gp),
+        start_search=dict(config.get("start_search", {})) if searched and not given else None)
+    if not given:
+        for d in ("up", "down"):          # the chain's own checks (popsize, mu, sigma0, ...)
+            try:
+                cond.chain_settings(cond.seeds[0], d)
+            except ValueError as e:
+                raise ValueError(f"conditions.{name}: {e}") from None
+    return cond
+
+
+def families(cond: Condition, modulators: dict) -> dict:
+    """The named modulator variants of each gait family, from ``modulators`` {A: Modulator}.
+
+    * "A": one variant per A (``A=1``, ``A=10``, …);
+    * "substitution": ``base`` (all A = 1) and, per parameter k, the A = 1 modulator with k's
+      function taken from the largest A (Figs 11–12);
+    * "circuits": ``base``, ``circuit1`` (G_HFL, l_off_HFL), ``circuit2`` (G_HAMHFL, l_off_HAM),
+      ``circuits12`` and ``all`` (= the largest A) (Fig 14).
+    """
+    base, top = modulators[1.0], modulators[cond.A_max]
+    out = {"A": {f"A={format_A(a)}": modulators[a] for a in cond.A}}
+    if cond.substitution:
+        out["substitution"] = {"base": base, **{k: base.replace([k], top) for k in P.NAMES}}
+    out["circuits"] = {
+        "base": base,
+        "circuit1": base.replace(list(P.CIRCUIT_1), top),
+        "circuit2": base.replace(list(P.CIRCUIT_2), top),
+        "circuits12": base.replace(list(P.CIRCUIT_1 + P.CIRCUIT_2), top),
+        "all": top,
+    }
+    return out
+
+
+#: the schema every config is checked against (its keys, types, bounds and defaults)
+CONFIG_SCHEMA = "workflow/schemas/config.schema.yaml"
+
+
+def _where(path) -> str:
+    """A place in the config as written: ``conditions.normal.chains``, ``transitions.pairs[0]``."""
+    out = ""
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out
+
+
+def _unknown_keys(error) -> list[str]:
+    """A schema error's lines for keys its schema does not allow there (``additionalProperties:
+    false``): the key with its path, a close match, and the keys allowed there, from the schema."""
+    import difflib
+    import textwrap
+    allowed = list(error.schema.get("properties", {}))
+    where = _where(error.absolute_path)
+    lines = []
+    for key in [k for k in error.instance if k not in allowed]:
+        close = difflib.get_close_matches(str(key), allowed, n=1)
+        hint = f" (did you mean {close[0]}?)" if close else ""
+        lines.append(f"unknown key {_where([*error.absolute_path, key])}{hint}")
+    there = f"under {where}" if where else "at the top level"
+    lines += textwrap.wrap(f"keys allowed {there}: {', '.join(allowed)}", 100,
+                           subsequent_indent="  ")
+    return lines
+
+
+def _error_lines(error) -> list[str]:
+    """One schema error in a few lines: an unknown key as :func:`_unknown_keys` says it; of the
+    alternatives of a ``oneOf``/``anyOf``, the most telling one's; else where it is and what."""
+    from jsonschema.exceptions import best_match
+    if error.validator == "additionalProperties" and error.schema.get("additionalProperties") is False:
+        return _unknown_keys(error)
+    if error.context:
+        unknown = [e for e in error.context if e.validator == "additionalProperties"]
+        if unknown or isinstance(error.instance, (dict, list)):
+            return _error_lines(unknown[0] if unknown else best_match(error.context))
+        # a value none of the alternatives takes: each alternative's word on it
+        why = "; ".join(dict.fromkeys(e.message for e in error.context))
+        return [f"{_where(error.absolute_path) or 'the config'}: {error.message} ({why})"]
+    message = error.message if len(error.message) <= 200 else error.message[:197] + "..."
+    return [f"{_where(error.absolute_path) or 'the config'}: {message}"]
+
+
+def config_errors(config: dict, schema: dict) -> list[str]:
+    """What is wrong with ``config`` by ``schema`` (the config's JSON schema, the source of every
+    allowed key), in a few lines per error, in the config's order of places; [] when nothing."""
+    from jsonschema import Draft202012Validator
+    errors = sorted(Draft202012Validator(schema).iter_errors(config),
+                    key=lambda e: [str(p) for p in e.absolute_path])
+    return [line for e in errors for line in _error_lines(e)]
+
+
+def check_config(config: dict, schema_path=CONFIG_SCHEMA, root=None) -> None:
+    """Raise ValueError naming what is wrong with ``config`` by the schema at ``schema_path``
+    (relative to ``root``, default the repository's; :func:`config_errors`), before Snakemake's
+    own validation, which says it with the whole schema and config printed."""
+    import yaml
+    schema = yaml.safe_load(resolve(schema_path, root).read_text())
+    lines = config_errors(config, schema)
+    if lines:
+        raise ValueError("config (checked against " + str(schema_path) + "):\n  "
+                         + "\n  ".join(lines))
