@@ -6,7 +6,8 @@
 The published doubled-delay chains (Fig 18b; every sensory delay doubled) start from the same
 start mean, bounds and covariance shape diag(0.2·|m|) as the study's, but their first walkers lie
 closer to the start mean than a draw at σ0 = 0.1 reaches (docs/controller.md, "The doubled-delay
-search's smaller initial step": σ0 ≈ 0.035–0.06). This runs the study's own chain code, :func:`reflexlib.search.run_chain`, with the
+search's smaller initial step": σ0 ≈ 0.035–0.06). This runs the study's own chain code,
+:func:`reflexlib.search.run_chain`, with the
 settings the workflow gives the double_delay chains (:func:`reflexlib.study.condition` of
 config.yaml, ``Condition.chain_settings``), overriding only σ0 and cutting the chain to its first
 target (1.3 m/s up, 1.2 m/s down) and GENERATIONS generations, in a scratch folder. Injection of

@@ -325,7 +325,8 @@ def swing_profile(trace: pd.DataFrame, column: str, leg: str = "r", n: int = 100
                   ddof: int = 0, min_phase: float = MIN_PHASE) -> pd.DataFrame:
     """``column`` over the swing phases of ``leg`` only (Fig 17: u_HFL in swing): each complete
     swing, from toe-off (the first row with stance 0) to the last row before the next heel
-    strike (so every sample is swing), resampled to ``n`` points over 0..100 % of swing and averaged. Columns ``pct``, ``mean``,
+    strike (so every sample is swing), resampled to ``n`` points over 0..100 % of swing and averaged.
+    Columns ``pct``, ``mean``,
     ``std``; ``attrs["n_swings"]``. Phases as in :func:`stance_phases`."""
     st = stance_phases(trace, leg, min_phase).astype(int)
     d = np.diff(st)
@@ -542,7 +543,8 @@ def paired_integrals(table: pd.DataFrame, *, key: str, baseline, cot_range, data
             rows.append(dict(key=k, dataset=d, int=_fit_integral(gk, common, r, n),
                              int_base=_fit_integral(gb, common, r, n), v_min=r[0], v_max=r[1],
                              n_points=len(common), targets=" ".join(f"{t:g}" for t in common),
-                             dropped=" ".join(f"{t:g}" for t in sorted(set(tg[(g[key] == k).to_numpy()]) - set(common)))))
+                             dropped=" ".join(f"{t:g}" for t in
+                                              sorted(set(tg[(g[key] == k).to_numpy()]) - set(common)))))
     return pd.DataFrame(rows, columns=["key", "dataset", "int", "int_base", "v_min", "v_max", "n_points",
                                        "targets", "dropped"])
 

@@ -231,9 +231,10 @@ def _last_generation(c: dict, now: float) -> str:
 
 def cmd_status(args) -> int:
     """Every chain of the study under RESULTS with its state (done; running: a process holds its
-    lock; starting: its run has begun and not yet taken it; stopped; not started), trials, rate, ETA and the time of its last generation (from its
-    own records, not file dates), then its walking fraction per target: first the chains its
-    last workflow run planned as jobs (without a plan, the chain folders found:
+    lock; starting: its run has begun and not yet taken it; stopped; not started), trials, rate, ETA
+    and the time of its last generation (from its own records, not file dates), then its walking
+    fraction per target: first the chains its last workflow run planned as jobs (without a plan, the chain
+    folders found:
     ``<results>/<condition>/chains/*`` and one run level deeper), then the study's other chains
     (finished before, or left out of the run's targets; with their record of a replacement);
     then each kind of planned product present of planned; then the study in the workflow's

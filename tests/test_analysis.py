@@ -526,7 +526,6 @@ def test_efficiency_per_machine_with_its_own_floor(study):
     1000 steps each; the other chains on no recorded CPU): per machine its wall is the longest
     chain's seconds there and the dataset's share of the chain-seconds there; the efficiency counts the
     machines with a floor only, efficiency_known is their share of the wall."""
-    from reflexlib.report import datasets as dsm
     root, conds = study
     conv = pd.read_csv(root / "normal/chains/seed1_up/convergence.csv")
     (root / "normal/chains/seed1_up/chain.log").write_text(

@@ -181,4 +181,4 @@ def test_model_scale_scales_the_body(capsys):
 def test_model_bad_body_is_one_line(body, says, capsys):
     rc, out, err = run(["model", "--body", body], capsys)
     assert rc == 2 and out == "" and len(err.splitlines()) == 1
-    assert err.startswith(f"reflexlib model: error: --body") and says in err
+    assert err.startswith("reflexlib model: error: --body") and says in err

@@ -8,8 +8,8 @@ import pytest
 from reflexlib.physics import controller as C
 from reflexlib.physics import params as P
 from reflexlib.physics.energy import f_a, f_m, g_length, metabolic_rate, muscle_masses
-from reflexlib.physics.model import BODIES, Body, build_model, initial_state, mjcf
-from reflexlib.physics.sim import Walker, pelvis_low, stopped
+from reflexlib.physics.model import BODIES, Body, build_model, mjcf
+from reflexlib.physics.sim import pelvis_low, stopped
 from reflexlib.physics.trial import Setup, evaluate, run_trial, walker_for
 
 # ---- model ---------------------------------------------------------------------------------------

@@ -62,7 +62,7 @@ import math  # noqa: E402
 
 import pandas as pd  # noqa: E402
 
-from reflexlib import transitions as T  # noqa: E402
+from reflexlib.modulator import transitions as T  # noqa: E402
 from reflexlib.modulator.gait import STRIKE_MIN_SWING  # noqa: E402
 
 #: a short study: 5 s to walk after the target reached v2, shorter baselines

@@ -6,7 +6,8 @@ P(target) at each change, and measures speed and CoT over x = 20 … 50 m. A gai
 re-run with the whole window shifted by one offset r ~ U(−2, 2) m per run (ramp from x > 5 + r,
 measurement from 20 + r, steady at 50 + r), up to ``retries`` times, as the published results
 were produced (docs/protocol.md §3 "Retry with a shifted window"); each draw is seeded from (the
-protocol's seed, v_tar, attempt). Every number of the protocol is a field of :class:`GaitProtocol`. *Speed control* is the same machinery with a
+protocol's seed, v_tar, attempt). Every number of the protocol is a field of :class:`GaitProtocol`.
+*Speed control* is the same machinery with a
 scheduled target (Fig 9). Both run without noise, in one compiled loop, and can return per-step
 traces as a DataFrame (columns :data:`reflexlib.physics.trace.TRACE_COLUMNS`).
 """

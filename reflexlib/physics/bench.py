@@ -125,7 +125,8 @@ def run_benchmark(repeats: int = 5, workers: int = 2, trials: int = 8, stream=pr
     }
     stream(f"(a) physics floor, 20000 bare mj_step: median {res['physics_floor_s_median'] * 1e3:.1f} ms "
            f"({res['physics_floor_s_median'] / 20000 * 1e6:.2f} µs/step) over {repeats}")
-    stream(f"(a') replay floor, the trial's 20000 mj_step open loop: median {res['replay_floor_s_median'] * 1e3:.1f} ms")
+    stream(f"(a') replay floor, the trial's 20000 mj_step open loop: median "
+           f"{res['replay_floor_s_median'] * 1e3:.1f} ms")
     stream(f"(b) full 5000-step trial (evaluate):   median {res['full_trial_s_median'] * 1e3:.1f} ms")
     stream(f"    (b)/(a): {res['ratio_of_medians']:.3f} (median of paired ratios {res['ratio_median_of_pairs']:.3f})")
     stream(f"    (b)/(a'): {res['ratio_to_replay_of_medians']:.3f} (median of paired ratios "

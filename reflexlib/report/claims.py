@@ -516,7 +516,8 @@ def check_top_parameters(tables, ctx):
     if set(above) == set(PAPER_TOP):
         return ours, n, REPRODUCED, f"exactly the paper's three exceed 0.5%{left}"
     if len(hit) >= 2:
-        return ours, n, PARTLY, f"{len(hit)} of the paper's three exceed 0.5%, with {len(above) - len(hit)} other(s){left}"
+        return ours, n, PARTLY, (f"{len(hit)} of the paper's three exceed 0.5%, with {len(above) - len(hit)} "
+                                 f"other(s){left}")
     return ours, n, NOT_REPRODUCED, f"{len(hit)} of the paper's three exceed 0.5%{left}"
 
 

@@ -29,7 +29,8 @@ from .settings import ChainSettings
 
 __all__ = ["CHECKPOINT_VERSION", "load_checkpoint", "verify_parts", "chain_lock"]
 
-#: 4: rejection sampling without pycma's bound transform (docs/protocol.md §1, "How the published run sampled"), and the checkpoint
+#: 4: rejection sampling without pycma's bound transform (docs/protocol.md §1, "How the published
+#: run sampled"), and the checkpoint
 #: records its parts' hashes and the physics fingerprint of the code.
 CHECKPOINT_VERSION = 4
 

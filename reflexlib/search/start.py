@@ -80,7 +80,8 @@ class StartSettings:
 
     def __post_init__(self):
         if not isinstance(self.setup, Setup):
-            raise TypeError(f"StartSettings.setup must be a reflexlib.physics.trial.Setup, got {type(self.setup).__name__}")
+            raise TypeError("StartSettings.setup must be a reflexlib.physics.trial.Setup, got "
+                            f"{type(self.setup).__name__}")
         P.check_number(self.target, "StartSettings.target", 0, unit=" m/s")
         for k, low in (("generations", 0), ("popsize", MIN_POPSIZE), ("mu", 1), ("checks", 1), ("need", 1)):
             v = getattr(self, k)

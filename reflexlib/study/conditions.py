@@ -3,7 +3,8 @@
 ``config.yaml`` (validated against ``workflow/schemas/config.schema.yaml``) names each condition
 by a preset of :data:`reflexlib.physics.trial.PRESETS` (body, start vector, delays, cost weights; its own
 ``body``, ``start``, ``delay_factor`` or ``cost`` override them), seeds, chain targets,
-generations, λ, A values, gait targets and the ∫CoT speed range; :func:`condition` turns one of them into plain objects the
+generations, λ, A values, gait targets and the ∫CoT speed range; :func:`condition` turns one
+of them into plain objects the
 workflow's scripts pass to :mod:`reflexlib.search`, :mod:`reflexlib.modulator.pwls` and
 :mod:`reflexlib.modulator.gait`. The four of the paper are the defaults (docs/protocol.md §4, Fig 18).
 """
