@@ -2,7 +2,7 @@
 
     python benchmarks/bench_trial.py [--repeats 5] [--workers 2]
 
-Same as ``reflexlib bench``; see reflexlib/bench.py for what is measured.
+Same as ``reflexlib bench``; see reflexlib/physics/bench.py for what is measured.
 """
 import sys
 

@@ -77,11 +77,6 @@ class LiveWalker:
     def commanded(self) -> float:
         return self._commanded
 
-    @property
-    def modulated(self) -> bool:
-        """True once the modulator's parameters are in use (x passed switch_x)."""
-        return self.j_switch is not None and self._W is not None
-
     def reset(self) -> None:
         """Back to the initial state on the reference gait; the command is kept."""
         self.walker.reset(self.reference)

@@ -70,6 +70,17 @@ del _leg, _shared
 #: Default delays in control steps (long, medium, short): 20, 10 and 5 ms.
 DELAYS = (4, 2, 1)
 
+
+def delays_of(factor) -> tuple:
+    """The delays of a delay factor (a whole number): each of :data:`DELAYS` times it; the one
+    place a factor becomes delays (the double-delay preset, a condition's ``delay_factor``)."""
+    return tuple(int(factor) * k for k in DELAYS)
+
+
+def delay_factor(delays) -> float:
+    """The delay factor of ``delays``: the mean one over the three, sum(delays) / sum(DELAYS)."""
+    return float(np.sum(delays)) / float(np.sum(DELAYS))
+
 KNEE_SCALE = (3.0 * np.pi / 4.0) / 2.36   # θ_k = KNEE_SCALE · q_knee + π  (docs/controller.md)
 
 

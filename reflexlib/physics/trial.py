@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from . import params as P
-from .controller import DELAYS
+from .controller import DELAYS, delays_of
 from .energy import cost_of_transport
 from .model import BODIES, Body
 from .paramfile import read_start
@@ -26,7 +26,7 @@ from .sim import (CONTROL_DT, FALL_NONE, FALL_REASONS, FALL_STOPPED, FALL_UNSTAB
                   STOP_SPEED, STOP_WINDOW, Walker, control_step, record_vx, stopped)
 
 __all__ = ["Setup", "TrialResult", "evaluate", "walker_for", "SETUPS", "PRESETS", "START_VECTORS",
-           "REFERENCE_VECTORS"]
+           "REFERENCE_VECTORS", "STARTS", "PaperStart"]
 
 
 @dataclass(frozen=True)
@@ -121,12 +121,34 @@ class Setup:
         return d
 
 
-#: The start vectors by name: the start mean of the searches (docs/controller.md) ...
-START_VECTORS = {"normal": P.START_MEAN, "short_body": P.SHORT_BODY_GAIT,
-                 "double_delay": P.DOUBLE_DELAY_GAIT}
+@dataclass(frozen=True, eq=False)
+class PaperStart:
+    """One of the paper's start gaits (docs/controller.md): the body (a name in
+    :data:`reflexlib.physics.model.BODIES`) and the delay factor it walks under, the start mean of
+    the searches and the reference gait of the generated gaits."""
+
+    body: str
+    delay_factor: int
+    start_mean: np.ndarray
+    reference_gait: np.ndarray
+
+    @property
+    def delays(self) -> tuple:
+        return delays_of(self.delay_factor)
+
+
+#: The one registry of the paper's start gaits, by name. The start vectors, the reference
+#: gaits, the presets' starts, the config's ``start: auto`` (reflexlib.study.PAPER_STARTS) and
+#: the start search's known starts (reflexlib.search.start.known_starts) are read from it.
+STARTS = {
+    "normal": PaperStart("normal", 1, P.START_MEAN, P.REFERENCE_GAIT),
+    "short_body": PaperStart("short", 1, P.SHORT_BODY_GAIT, P.SHORT_BODY_GAIT),
+    "double_delay": PaperStart("normal", 2, P.DOUBLE_DELAY_GAIT, P.DOUBLE_DELAY_GAIT),
+}
+#: The start vectors by name: the start mean of the searches ...
+START_VECTORS = {name: s.start_mean for name, s in STARTS.items()}
 #: ... and the reference gait of the generated gaits under the same name.
-REFERENCE_VECTORS = {"normal": P.REFERENCE_GAIT, "short_body": P.SHORT_BODY_GAIT,
-                     "double_delay": P.DOUBLE_DELAY_GAIT}
+REFERENCE_VECTORS = {name: s.reference_gait for name, s in STARTS.items()}
 
 #: The one registry of the paper's conditions (docs/protocol.md §4, Fig 18): each preset is the Setup
 #: fields that differ from the defaults. ``Setup.named(name)`` and ``Setup.<name>()`` build them,
@@ -135,7 +157,7 @@ REFERENCE_VECTORS = {"normal": P.REFERENCE_GAIT, "short_body": P.SHORT_BODY_GAIT
 PRESETS = {
     "normal": {},
     "short_body": {"body": "short", "start": "short_body"},
-    "double_delay": {"delays": tuple(2 * k for k in DELAYS), "start": "double_delay"},
+    "double_delay": {"delays": STARTS["double_delay"].delays, "start": "double_delay"},
     "other_cost": {"alpha_c": 2500.0, "alpha_v": 5.0, "alpha_t": 0.0},
 }
 SETUPS = tuple(PRESETS)

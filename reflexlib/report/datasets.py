@@ -51,7 +51,7 @@ from ..search.status import chain_runs
 
 __all__ = ["EFFICIENCY_JSON", "MACHINES_JSON", "PUBLISHED_CONDITION", "physics_floor_efficiency",
            "read_measurements", "floors_by_cpu", "chain_runs", "load_dataset", "published_by_target",
-           "load_convergence", "study_wall", "dataset_tables", "SUMMARY_COLUMNS", "WALL_TIME_COLUMNS",
+           "load_convergence", "dataset_tables", "SUMMARY_COLUMNS", "WALL_TIME_COLUMNS",
            "BY_TARGET_COLUMNS", "BY_MACHINE_COLUMNS", "replaced_key", "replaced_table", "REPLACED_COLUMNS"]
 
 EFFICIENCY_JSON = Path("benchmarks") / "study_efficiency.json"
@@ -215,12 +215,6 @@ def _chain_seconds(convergence) -> pd.DataFrame:
     return pd.concat([g["seconds"].groupby(_cpu(g)).sum() for g in convergence.values()], axis=1)
 
 
-def study_wall(convergence) -> dict:
-    """The study's wall seconds per CPU (``""``: unknown): the longest chain's seconds there (the
-    chains run side by side, so the longest one's generations span the study's time)."""
-    return _chain_seconds(convergence).max(axis=1).to_dict()
-
-
 def published_by_target(path) -> dict:
     """``{(condition, dataset, chain, target): (walking fraction, speed median)}`` of every chain
     target in the published run's search logs (``search_targets.csv``: one row per published
@@ -260,7 +254,8 @@ def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None
     the same condition and number; None: normal 1's beside every normal dataset.
 
     Per machine m (a CPU), the dataset's wall equivalent is its chains' share of the study's
-    chain-seconds on m × the study's wall on m (:func:`study_wall`), and
+    chain-seconds on m × the study's wall on m (its longest chain's seconds there: the chains run
+    side by side, so the longest one's generations span the study's time), and
 
         efficiency = Σ_m steps_m × c_m / (cores × Σ_m wall_m),
 
@@ -268,7 +263,7 @@ def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None
     equivalent, ``c_step_us`` their steps-weighted floor."""
     floors = floors or {}
     per_chain = _chain_seconds(convergence)
-    walls, study_seconds = per_chain.max(axis=1), per_chain.sum(axis=1)     # study_wall; all chains'
+    walls, study_seconds = per_chain.max(axis=1), per_chain.sum(axis=1)     # the study's wall; all chains'
     rows, by_target, by_machine = [], [], []
     for c in run:
         cond = conds[c]

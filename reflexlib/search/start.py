@@ -47,12 +47,12 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..physics import params as P
-from ..physics.controller import DELAYS
+from ..physics.controller import delay_factor
 from ..physics.model import BODIES
 from ..physics.paramfile import read_start, write_start
 from ..io.parallel import process_pool
 from .sampler import MIN_POPSIZE, ask_in_bounds, cma_strategy
-from ..physics.trial import Setup, TrialResult, evaluate
+from ..physics.trial import STARTS, Setup, TrialResult, evaluate
 
 __all__ = ["StartSettings", "StartResult", "StartNotFound", "find_start", "nearest_start",
            "check_start", "known_starts", "read_start", "write_start", "SURVIVAL_SCALE"]
@@ -126,15 +126,15 @@ class StartNotFound(RuntimeError):
 # ---- the nearest known start -----------------------------------------------------------------
 
 def known_starts() -> dict:
-    """The published starts by name: (body scale, delay factor, vector) (docs/controller.md)."""
-    return {"normal": (1.0, 1.0, P.START_MEAN), "short_body": (BODIES["short"].scale, 1.0, P.SHORT_BODY_GAIT),
-            "double_delay": (1.0, 2.0, P.DOUBLE_DELAY_GAIT)}
+    """The published starts by name: (body scale, delay factor, vector)
+    (:data:`reflexlib.physics.trial.STARTS`)."""
+    return {name: (float(BODIES[s.body].scale), float(s.delay_factor), s.start_mean) for name, s in STARTS.items()}
 
 
 def _coordinates(setup: Setup) -> tuple:
     """(body scale, delay factor) of a setup; the factor is the mean one over the three delays."""
     body = BODIES[setup.body] if isinstance(setup.body, str) else setup.body
-    return float(body.scale), float(np.sum(setup.delays)) / float(np.sum(DELAYS))
+    return float(body.scale), delay_factor(setup.delays)
 
 
 def _candidates(setup: Setup) -> dict:

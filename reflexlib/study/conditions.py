@@ -15,13 +15,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..physics import params as P
-from ..physics.controller import DELAYS
+from ..physics.controller import delays_of
 from ..modulator.gait import GaitProtocol
 from ..physics.model import BODIES, Body
 from .paths import resolve
 from ..search import ChainSettings, speed_targets
 from ..search.start import StartSettings
-from ..physics.trial import Setup
+from ..physics.trial import STARTS, Setup
 
 __all__ = ["Condition", "ReplacedChain", "condition", "body_from_config", "families", "format_A",
            "check_config", "config_errors", "CONFIG_SCHEMA",
@@ -131,9 +131,8 @@ class Condition:
         return StartSettings(setup=self.setup, target=target, **self.start_search)
 
 
-#: The paper's start vectors by (body, delays) (docs/controller.md); "auto" takes them.
-PAPER_STARTS = {("normal", DELAYS): "normal", ("short", DELAYS): "short_body",
-                ("normal", tuple(2 * k for k in DELAYS)): "double_delay"}
+#: The paper's start vectors by (body, delays) (reflexlib.physics.trial.STARTS); "auto" takes them.
+PAPER_STARTS = {(s.body, s.delays): name for name, s in STARTS.items()}
 
 
 def start_of(start: str, body, delays: tuple, name: str, results: str) -> tuple:
@@ -217,7 +216,7 @@ def condition(config: dict, name: str) -> Condition:
     # paper's start for the paper's bodies and delays and a searched one (rule start) for others.
     kw = {}
     if "delay_factor" in c:
-        kw["delays"] = tuple(int(c["delay_factor"]) * k for k in DELAYS)
+        kw["delays"] = delays_of(c["delay_factor"])
     if "cost" in c:
         kw.update({k: float(c["cost"][k]) for k in ("alpha_c", "alpha_v", "alpha_t")})
     try:
