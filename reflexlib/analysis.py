@@ -3,7 +3,7 @@
 Pure functions over plain tables; no simulation here (docs/protocol.md §3–§4). Gait results are tables
 with columns ``target, steady, speed, cot`` (one row per generated gait) plus key columns such as
 ``A``, ``param`` or ``dataset``. Per-step traces are DataFrames with the columns of
-:data:`reflexlib.trace.TRACE_COLUMNS` (``time``, ``x``, ``stance_r``, ``hip_r``, ``grf_z_r``,
+:data:`reflexlib.physics.trace.TRACE_COLUMNS` (``time``, ``x``, ``stance_r``, ``hip_r``, ``grf_z_r``,
 ``u_HFL_r``, ``power_HFL_r``, ...).
 
 Conventions (the published scripts', docs/published_numbers.md, unless said otherwise):
@@ -325,7 +325,8 @@ def swing_profile(trace: pd.DataFrame, column: str, leg: str = "r", n: int = 100
                   ddof: int = 0, min_phase: float = MIN_PHASE) -> pd.DataFrame:
     """``column`` over the swing phases of ``leg`` only (Fig 17: u_HFL in swing): each complete
     swing, from toe-off (the first row with stance 0) to the last row before the next heel
-    strike (so every sample is swing), resampled to ``n`` points over 0..100 % of swing and averaged. Columns ``pct``, ``mean``,
+    strike (so every sample is swing), resampled to ``n`` points over 0..100 % of swing and averaged.
+    Columns ``pct``, ``mean``,
     ``std``; ``attrs["n_swings"]``. Phases as in :func:`stance_phases`."""
     st = stance_phases(trace, leg, min_phase).astype(int)
     d = np.diff(st)
@@ -344,11 +345,11 @@ def muscle_energy(trace: pd.DataFrame, distance_window=None, work_factor: float 
     difference of ``time`` (the first row takes the second's). ``distance_window=(x0, x1)`` keeps
     rows with x0 < ``x`` ≤ x1 (the paper's 30 m walk: the 20–50 m measuring window, §3).
     ``work_factor`` weighs the shortening work by that factor instead of the cost's 1.25
-    (:data:`reflexlib.energy.WORK_FACTOR`): the published Fig 15 script's per-muscle energy has
+    (:data:`reflexlib.physics.energy.WORK_FACTOR`): the published Fig 15 script's per-muscle energy has
     none (1). It needs the trace's ``work_<M>_<leg>`` columns (the work term with the 1.25,
-    W; :func:`reflexlib.figure_runs.shortening_work`); None keeps the power as it is.
+    W; :func:`reflexlib.modulator.figure_runs.shortening_work`); None keeps the power as it is.
     """
-    from .energy import WORK_FACTOR
+    from .physics.energy import WORK_FACTOR
     t = trace["time"].to_numpy(float)
     if len(t) < 2:
         raise ValueError("muscle_energy needs at least two rows")
@@ -542,7 +543,8 @@ def paired_integrals(table: pd.DataFrame, *, key: str, baseline, cot_range, data
             rows.append(dict(key=k, dataset=d, int=_fit_integral(gk, common, r, n),
                              int_base=_fit_integral(gb, common, r, n), v_min=r[0], v_max=r[1],
                              n_points=len(common), targets=" ".join(f"{t:g}" for t in common),
-                             dropped=" ".join(f"{t:g}" for t in sorted(set(tg[(g[key] == k).to_numpy()]) - set(common)))))
+                             dropped=" ".join(f"{t:g}" for t in
+                                              sorted(set(tg[(g[key] == k).to_numpy()]) - set(common)))))
     return pd.DataFrame(rows, columns=["key", "dataset", "int", "int_base", "v_min", "v_max", "n_points",
                                        "targets", "dropped"])
 

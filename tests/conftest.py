@@ -127,7 +127,7 @@ def smoke_chain(checkout, tmp_path_factory) -> ChainRun:
     run = run_or_fail(checkout, results, f"{results}/{SMOKE_CHAIN}/summary.json", "--cores", "2",
                       "--configfile", "profiles/smoke.yaml", "--config", f"results={results}",
                       "progress_interval=3600")
-    from reflexlib.progress import PLAN
+    from reflexlib.search.progress import PLAN
     folder = results / SMOKE_CHAIN
     return ChainRun(run.repo, run.results, run.process, run.seconds, plan=(results / PLAN).read_text(),
                     files=tuple((n, (folder / n).read_bytes()) for n in ("summary.json", "convergence.csv")))
@@ -135,12 +135,12 @@ def smoke_chain(checkout, tmp_path_factory) -> ChainRun:
 
 @pytest.fixture(scope="session")
 def published_gait():
-    """``published_gait(path, target)``: reflexlib.gait.generated_gait of the modulator CSV at
+    """``published_gait(path, target)``: reflexlib.modulator.gait.generated_gait of the modulator CSV at
     ``path`` at ``target`` under the default protocol, computed once per session (the published
     modulators' gaits, which the fidelity, golden and transitions tests each check). The result
     is shared: read it, do not change it."""
-    from reflexlib.gait import generated_gait
-    from reflexlib.pwls import Modulator
+    from reflexlib.modulator.gait import generated_gait
+    from reflexlib.modulator.pwls import Modulator
 
     @functools.lru_cache(maxsize=None)
     def gait(path: Path, target: float):
