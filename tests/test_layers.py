@@ -37,9 +37,9 @@ def test_ruff_finds_nothing():
     assert r.returncode == 0, r.stdout + r.stderr
 
 
-def _imported(path: Path):
-    """The modules the file at ``path`` imports (``from reflexlib import x`` as ``reflexlib.x``)."""
-    for node in ast.walk(ast.parse(path.read_text())):
+def _imported(source: str):
+    """The modules ``source`` imports (``from reflexlib import x`` as ``reflexlib.x``)."""
+    for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.Import):
             yield from (a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
@@ -47,13 +47,23 @@ def _imported(path: Path):
             yield from (f"{node.module}.{a.name}" for a in node.names)
 
 
+def _notebook_code(path: Path) -> str:
+    """A notebook's code cells as one Python source (IPython magics left out)."""
+    import json
+    cells = json.loads(path.read_text())["cells"]
+    return "\n".join(line for c in cells if c["cell_type"] == "code"
+                     for line in "".join(c["source"]).splitlines() if not line.lstrip().startswith(("%", "!")))
+
+
 def test_the_repository_uses_the_new_module_paths():
-    """The package, the workflow's scripts, the tests and the benchmarks import the modules where
-    they are; the old flat paths (:data:`reflexlib.MOVED`) are for the notebooks and users' code."""
+    """The package, the workflow's scripts, the notebooks, the tests and the benchmarks import the
+    modules where they are; the old flat paths (:data:`reflexlib.MOVED`) are for users' code."""
     files = [f for d in ("reflexlib", "workflow", "tests", "benchmarks") for f in (ROOT / d).rglob("*.py")
              if f.name != "test_layers.py"]
     old = {f"reflexlib.{m}" for m in reflexlib.MOVED}
-    found = sorted({(f.relative_to(ROOT).as_posix(), m) for f in files for m in _imported(f) if m in old})
+    found = sorted({(f.relative_to(ROOT).as_posix(), m) for f in files for m in _imported(f.read_text()) if m in old})
+    found += sorted({(f.relative_to(ROOT).as_posix(), m) for f in sorted((ROOT / "notebooks").glob("*.ipynb"))
+                     for m in _imported(_notebook_code(f)) if m in old})
     assert not found
 
 
