@@ -84,13 +84,13 @@ def partly(tmp_path_factory):
         run_chain(down[1], down[0], workers=1, stream=_StopAt(f"target {down[1].targets[1]:.2f} gen   2/"))
     tables = [root / "normal" / "gaits" / f"seed1_{f}.csv" for f in ("A", "substitution", "circuits")]
     logs = [root / "logs" / f"gaits_normal_seed1_{f}.log" for f in ("A", "substitution", "circuits")]
-    tables[0].parent.mkdir(parents=True)
-    tables[0].write_text("condition,dataset\n")
     logs[1].parent.mkdir(parents=True)
     logs[1].write_text("20/440 gaits, 3 s\n40/440 gaits, 7 s\n")      # as rule gaits logs
     write_plan(root, {n: (f, s.trials) for n, (f, s) in chains.items()},
                {"datasets": [root / "normal" / "datasets" / "seed1.parquet"],
                 "gait tables": [[t, lg] for t, lg in zip(tables, logs)]})
+    tables[0].parent.mkdir(parents=True)
+    tables[0].write_text("condition,dataset\n")                       # made by the run
     return root, chains
 
 
@@ -147,6 +147,11 @@ def test_status_of_a_partly_finished_smoke_study(partly):
     assert line("every chain: ") == "every chain: 4, 1 done, 1 stopped, 2 not started"
     assert "gait tables 1/3 (+40/440 gaits under way, ETA 1 min)" in study and "datasets 0/1" in study
     assert f"{root / 'logs'}/chain_<condition>" in line("per-chain logs")
+    # a planned table there from before the plan is one the run makes again: not counted made
+    tables = root / "normal" / "gaits" / "seed1_A.csv"
+    os.utime(tables, (tables.stat().st_mtime - 3600,) * 2)
+    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(root)], capture_output=True, text=True)
+    assert "gait tables 0/3 (+40/440 gaits under way" in r.stdout, r.stdout
 
 
 def test_progress_line_from_the_files_alone(partly):

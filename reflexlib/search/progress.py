@@ -198,6 +198,15 @@ def chain_label(st: dict) -> str:
     return "not started" if st["state"] == "not started" else "stopped"
 
 
+def _made_since(path: Path, since: float) -> bool:
+    """Whether ``path`` is there and was written since ``since`` (the plan's time): a planned
+    product that is there from before is one the run will make again, not one it has made."""
+    try:
+        return path.stat().st_mtime >= since
+    except OSError:
+        return False
+
+
 def _written(plan: dict | None) -> float:
     """When ``plan`` was written (s since the epoch; its local time), -inf without one."""
     try:
@@ -253,7 +262,7 @@ def study_status(results, plan="read", *, now: float | None = None, others: bool
     of their own latest generations, :data:`reflexlib.search.RATE_WINDOW` s of them, measured
     while they ran together), or, when none runs, over the
     unfinished started chains' rates (the time left if they run again as they did). Products:
-    files present of planned, and for a missing gait table the items its job's log counts and
+    files of planned made since the plan was written (one there from before is still to be made again), and for a missing gait table the items its job's log counts and
     the seconds its job needs for the rest at its rate so far (summed over the jobs under way).
     """
     root = Path(results)
@@ -284,7 +293,7 @@ def study_status(results, plan="read", *, now: float | None = None, others: bool
         done, items, items_total, items_eta_s = 0, 0, 0, 0.0
         for f in files:
             path, log = (f[0], f[1]) if isinstance(f, list) else (f, None)
-            if (root / path).exists():
+            if _made_since(root / path, since):
                 done += 1
             elif log is not None and (d := _items_done(root / log)) is not None:
                 items += d[0]
