@@ -262,8 +262,9 @@ def study_status(results, plan="read", *, now: float | None = None, others: bool
     of their own latest generations, :data:`reflexlib.search.RATE_WINDOW` s of them, measured
     while they ran together), or, when none runs, over the
     unfinished started chains' rates (the time left if they run again as they did). Products:
-    files of planned made since the plan was written (one there from before is still to be made again), and for a missing gait table the items its job's log counts and
-    the seconds its job needs for the rest at its rate so far (summed over the jobs under way).
+    files of planned made since the plan was written (one there from before is still to be made
+    again), and for a missing gait table the items its job's log counts and the seconds its job
+    needs for the rest at its rate so far (summed over the jobs under way).
     """
     root = Path(results)
     plan = read_plan(root) if plan == "read" else plan
