@@ -88,7 +88,13 @@ def run_or_fail(repo: Path, results: Path, *args, timeout=1800) -> Run:
     """Snakemake ``args`` in ``repo``; a failed run fails the test with the end of its output and
     the log of every job that failed (a notebook's traceback is in its log)."""
     t0 = time.perf_counter()
-    r = subprocess.run(SNAKEMAKE + list(args), cwd=repo, capture_output=True, text=True, timeout=timeout)
+    try:
+        r = subprocess.run(SNAKEMAKE + list(args), cwd=repo, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired as e:
+        said = "".join(x.decode(errors="replace") if isinstance(x, bytes) else x
+                       for x in (e.stdout, e.stderr) if x)
+        pytest.fail(f"snakemake {' '.join(args)} in {repo} still ran after {timeout} s:\n" + said[-5000:],
+                    pytrace=False)
     run = Run(repo, results, r, time.perf_counter() - t0)
     if r.returncode != 0:
         pytest.fail(f"snakemake {' '.join(args)} failed in {repo}:\n" + run.output[-5000:]
