@@ -78,13 +78,24 @@ def test_killed_chain_resumes_to_the_same_dataset(tmp_path):
     assert not (out / "summary.json").exists(), "the chain finished before it was killed"
     done = len(pd.read_csv(conv))
     assert 1 <= done < 6
+    # what a kill during write_atomic leaves: a temporary file beside the checkpoint and a part
+    left = [out / "checkpoint.pkl.tmp999999", out / "parts" / "00_target_1.300.parquet.tmp999998"]
+    for f in left:
+        f.write_bytes(b"half a file")
     r = subprocess.run(args + ["--out", str(out)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+    assert not any(f.exists() for f in left)
+    assert "removed what a stopped run left: checkpoint.pkl.tmp999999, parts/00_target_1.300.parquet.tmp999998" in r.stderr
     resumed = read_dataset(out)
     s = ChainSettings(targets=(1.3, 1.4), generations=3, popsize=6, mu=3, seed=4, chain="custom",
                       setup=Setup(T=250))
     whole = run_chain(s, tmp_path / "whole", workers=1, stream=open(os.devnull, "w"))
     pd.testing.assert_frame_equal(resumed, whole)
+    files = lambda d: sorted(str(p.relative_to(d)) for p in d.rglob("*") if p.name != "lock")
+    assert files(out) == files(tmp_path / "whole")
+    for name in files(out):
+        if name.startswith("parts/"):
+            assert (out / name).read_bytes() == (tmp_path / "whole" / name).read_bytes(), name
 
 
 def test_mismatched_checkpoint_is_refused(tmp_path):
@@ -541,3 +552,133 @@ def test_status_says_when_a_chain_has_lost_walking(tmp_path):
     log.loc[len(log) - 1, "walking"] = 0.25
     log.to_csv(out / "convergence.csv", index=False)
     assert chain_status(out)["without_walker"] == 0 and "lost walking" not in status()
+
+
+# ---- the unfinished target's samples in files written once (reflexlib.search.pending) --------------
+
+def _quiet():
+    return open(os.devnull, "w")
+
+
+def _chain_files(out):
+    return {str(p.relative_to(out)): p.read_bytes() for p in sorted(Path(out).rglob("*"))
+            if p.is_file() and p.name != "lock"}
+
+
+FOUR = {**TINY, "generations": 4}
+
+
+@pytest.fixture
+def flush_every(monkeypatch):
+    """Set how often a chain flushes its target's samples to a pending file."""
+    import reflexlib.search.pending as pending
+    return lambda n: monkeypatch.setattr(pending, "PENDING_EVERY", n)
+
+
+def test_pending_files_keep_every_byte_of_the_parts(tmp_path, flush_every):
+    """Flushing after every generation or never: the same parts, byte for byte, the same
+    convergence log and the same draws; no pending file is left when the chain ends."""
+    flush_every(10 ** 6)
+    never = run_chain(ChainSettings(**FOUR), tmp_path / "never", workers=1, stream=_quiet())
+    flush_every(1)
+    every = run_chain(ChainSettings(**FOUR), tmp_path / "every", workers=1, stream=_quiet())
+    pd.testing.assert_frame_equal(every, never)
+    a, b = _chain_files(tmp_path / "never"), _chain_files(tmp_path / "every")
+    parts = [n for n in a if n.startswith("parts/")]
+    assert len(parts) == 2 and all(a[n] == b[n] for n in parts)
+    assert sorted(a) == sorted(b)                       # no pending/ left, nothing else added
+    conv = lambda d: pd.read_csv(d / "convergence.csv").drop(columns="seconds")
+    pd.testing.assert_frame_equal(conv(tmp_path / "every"), conv(tmp_path / "never"))
+
+
+def test_checkpoint_keeps_only_the_rows_since_the_last_flush(tmp_path, flush_every):
+    flush_every(2)
+    with pytest.raises(KeyboardInterrupt):
+        run_chain(ChainSettings(**FOUR), tmp_path / "a", workers=1, stream=_StopAt("target 1.40 gen   3/"))
+    state = pickle.loads((tmp_path / "a" / "checkpoint.pkl").read_bytes())
+    assert (state["k"], state["gen"]) == (1, 3)
+    gens = {int(r[DATASET_COLUMNS.index("generation")]) for r in state["rows"]}
+    assert gens <= {2}                                  # generations 0-1 are in their file
+    [rec] = state["pending"]
+    assert rec["file"].startswith("01_target_1.400_gen_000-00")
+    held = pd.read_parquet(tmp_path / "a" / "pending" / rec["file"])
+    assert len(held) == rec["rows"] > 0 and set(held.generation) <= {0, 1}
+    # resumed with another flush interval: the dataset of an uninterrupted run that never flushed
+    flush_every(1)
+    resumed = run_chain(ChainSettings(**FOUR), tmp_path / "a", workers=1, stream=_quiet())
+    flush_every(10 ** 6)
+    whole = run_chain(ChainSettings(**FOUR), tmp_path / "b", workers=1, stream=_quiet())
+    pd.testing.assert_frame_equal(resumed, whole)
+    assert not (tmp_path / "a" / "pending").exists()
+
+
+def test_a_version_4_checkpoint_resumes_with_its_rows(tmp_path, flush_every):
+    """The format before pending files: every row of the target in the checkpoint."""
+    flush_every(10 ** 6)
+    _interrupted(tmp_path / "a", ChainSettings(**FOUR))
+    ck = tmp_path / "a" / "checkpoint.pkl"
+    state = pickle.loads(ck.read_bytes())
+    assert state["pending"] == [] and state["rows"]
+    del state["pending"]
+    ck.write_bytes(pickle.dumps({**state, "version": 4}))
+    flush_every(1)
+    resumed = run_chain(ChainSettings(**FOUR), tmp_path / "a", workers=1, stream=_quiet())
+    flush_every(10 ** 6)
+    whole = run_chain(ChainSettings(**FOUR), tmp_path / "b", workers=1, stream=_quiet())
+    pd.testing.assert_frame_equal(resumed, whole)
+    assert _chain_files(tmp_path / "a")["parts/01_target_1.400.parquet"] == \
+        _chain_files(tmp_path / "b")["parts/01_target_1.400.parquet"]
+    ck.write_bytes(pickle.dumps({**state, "version": 3}))
+    with pytest.raises(CheckpointMismatch, match="format 3, this code reads 5"):
+        run_chain(ChainSettings(**FOUR), tmp_path / "a", workers=1, stream=_quiet())
+
+
+def test_a_pending_file_the_checkpoint_does_not_name_is_removed(tmp_path, flush_every):
+    """Written after the checkpoint's generation by a killed run (or of a finished target):
+    removed and named; the run writes it again."""
+    flush_every(1)
+    _interrupted(tmp_path / "a", ChainSettings(**FOUR))
+    stray = tmp_path / "a" / "pending" / "01_target_1.400_gen_001-001.parquet"
+    stale = tmp_path / "a" / "pending" / "00_target_1.300_gen_000-000.parquet"
+    names = {rec["file"] for rec in pickle.loads((tmp_path / "a" / "checkpoint.pkl").read_bytes())["pending"]}
+    assert stray.name not in names and stale.name not in names
+    stray.write_bytes(b"x")
+    stale.write_bytes(b"x")
+    log = _StopAt("never")
+    resumed = run_chain(ChainSettings(**FOUR), tmp_path / "a", workers=1, stream=log)
+    text = "".join(log.lines)
+    assert "removed what a stopped run left:" in text and stray.name in text and stale.name in text
+    whole = run_chain(ChainSettings(**FOUR), tmp_path / "b", workers=1, stream=_quiet())
+    pd.testing.assert_frame_equal(resumed, whole)
+
+
+@pytest.mark.parametrize("damage", ["delete", "truncate"])
+def test_damaged_pending_file_is_named_before_any_work(tmp_path, flush_every, damage):
+    flush_every(1)
+    _interrupted(tmp_path, ChainSettings(**FOUR))
+    [rec] = pickle.loads((tmp_path / "checkpoint.pkl").read_bytes())["pending"]
+    p = tmp_path / "pending" / rec["file"]
+    p.unlink() if damage == "delete" else p.write_bytes(p.read_bytes()[:50])
+    conv = (tmp_path / "convergence.csv").read_bytes()
+    from reflexlib.search import ChainDamaged
+    with pytest.raises(ChainDamaged, match=f"pending/{rec['file']}.*(restore|delete the chain folder)"):
+        run_chain(ChainSettings(**FOUR), tmp_path, workers=1, stream=_quiet())
+    assert (tmp_path / "convergence.csv").read_bytes() == conv
+
+
+def test_write_atomic_that_fails_halfway_leaves_the_old_file_and_no_temporary(tmp_path):
+    from reflexlib.io.storage import remove_leftovers, write_atomic
+    f = tmp_path / "a.txt"
+    f.write_text("old")
+
+    def half(p):
+        p.write_text("half")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        write_atomic(f, half)
+    assert f.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]
+    (tmp_path / "a.txt.tmp123").write_text("left by a kill")
+    (tmp_path / "a.tmp.txt").write_text("not a temporary file")
+    assert remove_leftovers(tmp_path) == [tmp_path / "a.txt.tmp123"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.tmp.txt", "a.txt"]

@@ -4,6 +4,7 @@ Modules by concern: :mod:`~reflexlib.search.sampler` (pycma, bounds by rejection
 :mod:`~reflexlib.search.settings` (:class:`ChainSettings`), :mod:`~reflexlib.search.chain` (the
 chain loop, :func:`run_chain`), :mod:`~reflexlib.search.checkpoint` (checkpoints and the lock),
 :mod:`~reflexlib.search.dataset` (the Parquet parts and :func:`read_dataset`),
+:mod:`~reflexlib.search.pending` (the unfinished target's samples, in files written once),
 :mod:`~reflexlib.search.status` (a chain's state from its files), :mod:`~reflexlib.search.progress`
 (the study's progress, ``reflexlib status``), :mod:`~reflexlib.search.start` (a start gait for a
 condition the paper did not run). The names below are the package's API (``reflexlib.search.run_chain``).

@@ -42,8 +42,9 @@ columns of :data:`DATASET_COLUMNS`:
 Trials of a generation run in worker processes; each trial's noise seed derives from (seed,
 target, generation, index), so the dataset does not depend on the number of workers. After every
 generation the chain writes a checkpoint (optimizer state with its own random generator, the
-current target's samples) atomically; finished targets are Parquet parts, whose hashes the
-checkpoint records. A chain killed at any moment resumes from its last checkpoint and ends with the
+current target's latest samples) atomically; the target's earlier samples are in pending files
+written once (:mod:`reflexlib.search.pending`), finished targets are Parquet parts, and the
+checkpoint records the hashes of both. A chain killed at any moment resumes from its last checkpoint and ends with the
 same dataset; a finished chain run again writes its ``summary.json`` and convergence log again,
 identical. The rows are stored once, in the parts (zstd, :func:`write_parquet`);
 :func:`read_dataset` reads a chain's or a seed's two chains' dataset from them.
@@ -63,12 +64,13 @@ import pandas as pd
 
 from ..environment import code_versions, machine_line
 from ..io.parallel import process_pool
-from ..io.storage import write_atomic
+from ..io.storage import remove_leftovers, write_atomic
 from ..physics.fingerprint import physics_fingerprint
 from ..physics.trial import evaluate
 from .checkpoint import (CHECKPOINT_VERSION, _checkpoint, _file_digest, _stream, _write_convergence,
                          chain_lock, load_checkpoint, verify_parts)
-from .dataset import _frame, _part_path, read_part, write_parquet
+from .dataset import _part_path, read_part, write_parquet
+from .pending import drop_pending, due, flush_pending, pending_frame
 from .sampler import _es_seed, ask_in_bounds, carry_over, injected, new_strategy, noise_seed
 from .settings import ChainSettings
 
@@ -147,22 +149,36 @@ def run_chain(settings: ChainSettings, out, *, workers: int | None = None,
 
 def start_chain(out: Path, settings: ChainSettings, fingerprint: dict, *, stream=None) -> dict:
     """The state a run of the chain starts from: its checked checkpoint (:func:`load_checkpoint`,
-    :func:`verify_parts`) with a line saying where it resumes, or a new search."""
+    :func:`verify_parts`) with a line saying where it resumes, or a new search; what a stopped
+    run left beside it is removed (:func:`_remove_leftovers`)."""
     ck, ident, stream = out / "checkpoint.pkl", settings.identity(), _stream(stream)
     if not ck.exists():
         es = new_strategy(settings.setup.start_mean, settings, _es_seed(settings, 0))
-        return dict(version=CHECKPOINT_VERSION, settings=ident, k=0, gen=0, es=es,
-                    rows=[], convergence=[], complete=False, elapsed=0.0, parts={},
-                    fingerprint=fingerprint, versions=code_versions())
-    state = load_checkpoint(ck, ident, fingerprint, stream=stream)
-    verify_parts(out, settings, state)
-    if state["complete"]:
-        print(f"chain already complete: writing its dataset again from {out / 'parts'}",
-              file=stream, flush=True)
+        state = dict(version=CHECKPOINT_VERSION, settings=ident, k=0, gen=0, es=es,
+                     rows=[], pending=[], convergence=[], complete=False, elapsed=0.0, parts={},
+                     fingerprint=fingerprint, versions=code_versions())
     else:
-        print(f"resumed at target {state['k']} ({settings.targets[state['k']]:.3f} m/s), "
-              f"generation {state['gen']}", file=stream, flush=True)
+        state = load_checkpoint(ck, ident, fingerprint, stream=stream)
+        verify_parts(out, settings, state)
+        if state["complete"]:
+            print(f"chain already complete: writing its dataset again from {out / 'parts'}",
+                  file=stream, flush=True)
+        else:
+            print(f"resumed at target {state['k']} ({settings.targets[state['k']]:.3f} m/s), "
+                  f"generation {state['gen']}", file=stream, flush=True)
+    _remove_leftovers(out, state, stream)
     return state
+
+
+def _remove_leftovers(out: Path, state: dict, stream) -> None:
+    """What a killed run left that its checkpoint does not know: :func:`write_atomic`'s temporary
+    files, and pending files written after the checkpoint's generation (the resumed run writes
+    them again) or of a finished target. Called under the chain's lock, by its one writer."""
+    gone = remove_leftovers(out, out / "parts", out / "pending")
+    gone += drop_pending(out, keep=[rec["file"] for rec in state["pending"]])
+    if gone:
+        print(f"removed what a stopped run left: {', '.join(str(p.relative_to(out)) for p in gone)}",
+              file=stream, flush=True)
 
 
 def _run_generations(settings: ChainSettings, out: Path, state: dict, workers: int,
@@ -203,27 +219,34 @@ def _run_generations(settings: ChainSettings, out: Path, state: dict, workers: i
                 state["gen"] = gen + 1
                 state["elapsed"] += time.time() - t0
                 done += lam
+                if due(state["gen"], G):
+                    flush_pending(out, state, _file_digest)
                 _checkpoint(out, ck, state)
                 prog.line(done, target, gen, G, [f[i] for i in counted], [res[i][0] for i in counted])
-            # the target is finished: its part first, then a checkpoint pointing past it
+            # the target is finished: its part first, then a checkpoint pointing past it, then
+            # the pending files, which that checkpoint no longer names
             finish_target(out, settings, state)
             _checkpoint(out, ck, state)
+            drop_pending(out)
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
 
 
 def finish_target(out: Path, settings: ChainSettings, state: dict) -> None:
-    """Write the finished target's part, record its hash, move the state to the next target."""
+    """Write the finished target's part from its pending files and the checkpoint's rows, record
+    its hash, move the state to the next target. The pending files stay until a checkpoint
+    that no longer names them is written."""
     k = state["k"]
     part = _part_path(out, k, settings.targets[k])
-    write_atomic(part, lambda p: write_parquet(_frame(state["rows"]), p))
+    samples = pending_frame(out, state)
+    write_atomic(part, lambda p: write_parquet(samples, p))
     state["parts"][k] = {"sha256": _file_digest(part), "bytes": part.stat().st_size}
     if k + 1 < len(settings.targets):
-        state.update(k=k + 1, gen=0, rows=[],
+        state.update(k=k + 1, gen=0, rows=[], pending=[],
                      es=carry_over(state["es"], settings, _es_seed(settings, k + 1)))
     else:
-        state.update(complete=True, rows=[])
+        state.update(complete=True, rows=[], pending=[])
 
 
 def finish_chain(out: Path, settings: ChainSettings, state: dict) -> pd.DataFrame:

@@ -25,14 +25,20 @@ from ..io.storage import write_atomic
 from ..physics.fingerprint import fingerprint_difference
 from .dataset import _part_path
 from .errors import _START_OVER, ChainDamaged, CheckpointMismatch, ChainLocked
+from .pending import pending_path
 from .settings import ChainSettings
 
 __all__ = ["CHECKPOINT_VERSION", "load_checkpoint", "verify_parts", "chain_lock"]
 
 #: 4: rejection sampling without pycma's bound transform (docs/protocol.md §1, "How the published
-#: run sampled"), and the checkpoint
-#: records its parts' hashes and the physics fingerprint of the code.
-CHECKPOINT_VERSION = 4
+#: run sampled"), and the checkpoint records its parts' hashes and the physics fingerprint of the
+#: code. 5: the unfinished target's samples are in pending files written once, the checkpoint
+#: keeps only the rows since the last of them (:mod:`reflexlib.search.pending`).
+CHECKPOINT_VERSION = 5
+
+#: Older formats this code reads, each with what it lacks: a version-4 checkpoint is a
+#: version-5 one with every row of its target in the checkpoint and no pending file.
+_UPGRADES = {4: lambda state: {**state, "version": 5, "pending": []}}
 
 
 def _stream(stream):
@@ -58,6 +64,8 @@ def load_checkpoint(ck: Path, ident: dict, fingerprint: dict, *, stream=None) ->
     except Exception as e:     # noqa: BLE001  (truncated, corrupt or not a pickle at all)
         raise ChainDamaged(f"{ck} cannot be read ({type(e).__name__}: {e}); it may have been "
                            f"truncated or overwritten. Restore it from a copy, or {start_over}") from None
+    if state.get("version") in _UPGRADES:
+        state = _UPGRADES[state["version"]](state)
     if state.get("version") != CHECKPOINT_VERSION:
         raise CheckpointMismatch(
             f"{ck} has checkpoint format {state.get('version')!r}, this code reads "
@@ -92,10 +100,11 @@ def load_checkpoint(ck: Path, ident: dict, fingerprint: dict, *, stream=None) ->
 
 
 def verify_parts(out: Path, settings: ChainSettings, state: dict) -> None:
-    """Check every finished target's part against the size and hash the checkpoint recorded.
+    """Check every finished target's part, and each pending file of the target under way
+    (:mod:`reflexlib.search.pending`), against the hash the checkpoint recorded.
 
-    Raises :class:`ChainDamaged` naming each missing or changed part: the checkpoint keeps only the
-    current target's samples, so a lost part can be restored from a copy but not recomputed.
+    Raises :class:`ChainDamaged` naming each missing or changed file: the checkpoint keeps only the
+    current target's latest samples, so a lost file can be restored from a copy but not recomputed.
     """
     finished = len(settings.targets) if state["complete"] else state["k"]
     bad = []
@@ -107,11 +116,18 @@ def verify_parts(out: Path, settings: ChainSettings, state: dict) -> None:
         elif rec is None or _file_digest(p) != rec["sha256"]:
             bad.append(f"{p.name} is not the file that was written (size {p.stat().st_size} bytes, "
                        f"written {rec['bytes'] if rec else '?'})")
+    for rec in state["pending"]:
+        p = pending_path(out, rec["file"])
+        if not p.exists():
+            bad.append(f"pending/{p.name} is missing")
+        elif _file_digest(p) != rec["sha256"]:
+            bad.append(f"pending/{p.name} is not the file that was written (size {p.stat().st_size} "
+                       f"bytes, written {rec['bytes']})")
     if bad:
         raise ChainDamaged(
-            f"{out}: {len(bad)} finished part(s) damaged: {'; '.join(bad)}. The checkpoint keeps only "
-            f"the current target's samples, so they cannot be computed again from it: restore the "
-            f"part(s) from a copy, or {_START_OVER.format(out=out)}")
+            f"{out}: {len(bad)} file(s) of finished samples damaged: {'; '.join(bad)}. The checkpoint "
+            f"keeps only the current target's latest samples, so they cannot be computed again from "
+            f"it: restore the file(s) from a copy, or {_START_OVER.format(out=out)}")
 
 
 @contextmanager
