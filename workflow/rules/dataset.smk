@@ -64,6 +64,7 @@ rule datasets:
 
 rule chains:
     """Every chain of the conditions run (the study's compute, resumable from git): the
-    study command of docs/study.md; `snakemake --cores 2` reaches them through the modulators anyway."""
+    study command of docs/study.md; `snakemake --cores 2` reaches them through the modulators anyway.
+    The chains replaced in their datasets too: the dataset notebook reads their whole record."""
     input:
-        [p for c in SEARCHED for p in chain_summaries(c)],
+        [p for c in SEARCHED for p in chain_summaries(c, lost=True)],
