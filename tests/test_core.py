@@ -216,10 +216,10 @@ def test_simbicon_target_on_sp_onset_only():
     h[head, C.LEG + C.OTH] = 0.0
     touch, si, sp = np.array([0, 1]), np.zeros(2, np.int64), np.zeros(2, np.int64)
     prev, tar, u = np.zeros(2, np.int64), np.array([q["phi_h_off_SP"]]), np.zeros(16)
-    C.stimulation(p, h, head, touch, si, sp, prev, tar, 4, 2, 1, u)
+    C.stimulation(p, h, head, C.Phases(touch, si, sp, prev, tar), C.Delays(4, 2, 1), u)
     assert tar[0] == pytest.approx(q["phi_h_off_SP"] - q["c_d"] * 0.3 + q["c_v"] * 1.1, abs=1e-15)
     h[0, C.OD] = 0.0
-    C.stimulation(p, h, head, touch, si, sp, prev, tar, 4, 2, 1, u)   # SP still on: no new target
+    C.stimulation(p, h, head, C.Phases(touch, si, sp, prev, tar), C.Delays(4, 2, 1), u)   # SP still on: no new target
     assert tar[0] == pytest.approx(q["phi_h_off_SP"] - q["c_d"] * 0.3 + q["c_v"] * 1.1, abs=1e-15)
 
 
@@ -249,7 +249,7 @@ def test_delays_step_input_arrives_k_steps_later(delays):
         if step == 3:                              # the step input is recorded at step 3
             h[head, C.OF + C.SOL] = 0.5
             h[head, C.OF + C.VAS] = 0.5
-        C.stimulation(p, h, head, touch, si, sp, prev, tar, dl, dm, ds, u)
+        C.stimulation(p, h, head, C.Phases(touch, si, sp, prev, tar), C.Delays(dl, dm, ds), u)
         if base is None:
             base = u.copy()
         for m, (idx, k) in probes.items():

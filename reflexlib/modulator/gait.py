@@ -161,7 +161,7 @@ def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp
     every = 1
     if trace.shape[0] > 0:
         every = max(1, (max_steps + trace.shape[0] - 1) // trace.shape[0])
-    touch = sim.touch
+    touch = sim.phases.touch
     swing = np.zeros(touch.shape[0], np.int64)       # control steps each foot has been off the ground
     v_p = start_target                  # the speed the parameters were last evaluated at
     pending = False                     # a target change waiting for a heel strike

@@ -18,6 +18,8 @@ the hip muscles and the torso.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -69,6 +71,33 @@ del _leg, _shared
 
 #: Default delays in control steps (long, medium, short): 20, 10 and 5 ms.
 DELAYS = (4, 2, 1)
+
+
+class Delays(NamedTuple):
+    """The controller's delays in control steps (docs/controller.md "Time delays"), by name:
+    ``long`` for the ankle muscles (SOL, GAS, TA) and SIMBICON's d and v_x, ``medium`` for the knee
+    (VAS) and the stance-preparation terms, ``short`` for the hip muscles and the torso."""
+
+    long: int
+    medium: int
+    short: int
+
+
+class Phases(NamedTuple):
+    """The controller's state from one control step to the next (docs/controller.md "Phases and
+    flags"), each an int64 array per leg (right first) updated in place, except ``theta_tar``.
+
+    ``touch``: the foot is on the ground (stance), written by the observation; ``si``, ``sp``:
+    the swing-initiation and stance-preparation flags; ``sp_prev``: the SP flags of the previous
+    step (an SP onset sets SIMBICON's target); ``theta_tar``: (1,) float, SIMBICON's target hip
+    angle θ_h_tar^S.
+    """
+
+    touch: np.ndarray
+    si: np.ndarray
+    sp: np.ndarray
+    sp_prev: np.ndarray
+    theta_tar: np.ndarray
 
 
 def delays_of(factor) -> tuple:
@@ -182,13 +211,17 @@ def simbicon_target(p, hist, head, dl):
 
 
 @njit(cache=True)
-def stimulation(p, hist, head, touch, si, sp, sp_prev, theta_tar, dl, dm, ds, u):
-    """One control step of both legs: flags, SIMBICON update, and the 16 stimulations.
+def stimulation(p, hist, head, phases, delays, u):
+    """One control step of both legs: flags, SIMBICON update, and the 16 stimulations
+    (docs/controller.md "Phases and flags", "Stance law", "Swing law").
 
-    ``theta_tar`` is a 1-element array (updated in place on an SP onset); ``sp_prev`` holds the SP
-    flags of the previous step and is updated. ``u`` receives right then left leg, unclipped.
-    Returns nothing; flags are left in ``si`` and ``sp``.
+    ``phases`` is the controller's state (:class:`Phases`): the flags are left in its ``si`` and
+    ``sp``, its ``sp_prev`` is updated, and its ``theta_tar`` is set anew on an SP onset.
+    ``delays`` are the delays in control steps (:class:`Delays`). ``u`` receives right then left
+    leg, unclipped. Returns nothing.
     """
+    touch, si, sp, sp_prev, theta_tar = phases
+    dl, dm, ds = delays
     obs = hist[head]
     flags(p, obs, touch, si, sp)
     for j in range(2):

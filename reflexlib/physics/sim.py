@@ -13,8 +13,10 @@ controller's overhead small next to MuJoCo's own stepping (see ``benchmarks/``).
 The compiled functions take the simulation as one named tuple of plain arrays and numbers,
 :class:`Sim` (:attr:`Walker.sim`): MjData's views, the model's indices by name (:class:`Ids`), the
 muscles' constants, the observation history and the controller's state, each a named field
-(``sim.qpos``, ``sim.ids.qpos_rootx``, ``sim.touch``), in the spirit of dm_control's
-``physics.named.data``.
+(``sim.qpos``, ``sim.ids.qpos_rootx``, ``sim.phases.touch``, ``sim.delays.long``), in the spirit
+of dm_control's ``physics.named.data``. The controller's own state and delays are named tuples of
+:mod:`reflexlib.physics.controller` (:class:`~reflexlib.physics.controller.Phases`,
+:class:`~reflexlib.physics.controller.Delays`), passed to its ``stimulation`` as they are.
 """
 from __future__ import annotations
 
@@ -107,18 +109,12 @@ class Sim(NamedTuple):
     lam: np.ndarray
     hist: np.ndarray            # (max delay + 1, NOBS) ring of observations
     head: np.ndarray            # (1,) the newest row of hist
-    touch: np.ndarray           # (legs,) foot on the ground
-    si: np.ndarray              # (legs,) swing-initiation flags
-    sp: np.ndarray              # (legs,) stance-preparation flags
-    sp_prev: np.ndarray         # (legs,) the SP flags of the previous step
-    theta_tar: np.ndarray       # (1,) SIMBICON's target hip angle
+    phases: C.Phases            # the controller's state: touch, SI, SP, previous SP, SIMBICON's target
     d_last: np.ndarray          # (1,) the last SIMBICON distance d with a foot down
     warnings: np.ndarray        # (1,) unstable-warning count at reset
     u: np.ndarray               # (actuators,) stimulations applied
     rates: np.ndarray           # (actuators,) metabolic rate per muscle (W, without basal)
-    delay_long: int             # control steps (docs/controller.md)
-    delay_medium: int
-    delay_short: int
+    delays: C.Delays            # long, medium, short, in control steps (docs/controller.md)
     pelvis_low: float           # rootz at or below which the walker has fallen (m)
     body_mass: float            # M_body of the energy model (kg)
     weight: float               # the model's weight (N), unit of the ground reaction in traces
@@ -144,7 +140,7 @@ def observe(sim, row):
         obs[o + C.ODH] = qvel[ids.dof_leg[j, HIP]]
         obs[o + C.OTK] = C.KNEE_SCALE * qpos[ids.qpos_leg[j, KNEE]] + np.pi
         obs[o + C.ODK] = qvel[ids.dof_leg[j, KNEE]]
-        sim.touch[j] = 1 if sens[SENSOR_FOOT + FOOT_DIM * j] > 0.0 else 0
+        sim.phases.touch[j] = 1 if sens[SENSOR_FOOT + FOOT_DIM * j] > 0.0 else 0
     obs[C.OTT] = qpos[ids.qpos_torso]
     obs[C.ODT] = qvel[ids.dof_torso]
     obs[C.OVX] = qvel[ids.dof_rootx]
@@ -154,7 +150,7 @@ def observe(sim, row):
     x_hip = xpos[ids.site_hip, 0]
     x_r = xpos[ids.site_ankle[0], 0]
     x_l = xpos[ids.site_ankle[1], 0]
-    touch, d_last = sim.touch, sim.d_last
+    touch, d_last = sim.phases.touch, sim.d_last
     if touch[0] and touch[1]:
         d_last[0] = x_hip - max(x_r, x_l)
     elif touch[0]:
@@ -174,8 +170,9 @@ def start(sim, p):
     for r in range(1, hist.shape[0]):
         hist[r, :] = hist[0, :]
     sim.head[0] = 0
-    C.flags(p, hist[0], sim.touch, sim.si, sim.sp_prev)
-    sim.theta_tar[0] = p[C.phi_h_off_SP]
+    ph = sim.phases
+    C.flags(p, hist[0], ph.touch, ph.si, ph.sp_prev)
+    ph.theta_tar[0] = p[C.phi_h_off_SP]
     sim.warnings[0] = _warnings(sim.warning)
 
 
@@ -186,8 +183,7 @@ def control_step(sim, p, eps, noisy):
     applied left in ``u`` and the per-muscle rates in ``rates``."""
     hist, u, qpos, qvel = sim.hist, sim.u, sim.qpos, sim.qvel
     head = sim.head[0]
-    C.stimulation(p, hist, head, sim.touch, sim.si, sim.sp, sim.sp_prev, sim.theta_tar,
-                  sim.delay_long, sim.delay_medium, sim.delay_short, u)
+    C.stimulation(p, hist, head, sim.phases, sim.delays, u)
     if noisy:
         for i in range(u.shape[0]):
             u[i] *= 1.0 + eps[i]
@@ -265,7 +261,7 @@ def write_trace(sim, out, time, target, rate):
     for j in range(N_LEGS):   # the sensor gives the force on the floor: the ground reaction is minus it
         out[TR.GRF + 2 * j] = -sens[SENSOR_FOOT + FOOT_DIM * j + 1] / sim.weight
         out[TR.GRF + 2 * j + 1] = -sens[SENSOR_FOOT + FOOT_DIM * j + 3] / sim.weight
-        out[TR.STANCE + j] = sim.touch[j]
+        out[TR.STANCE + j] = sim.phases.touch[j]
     for i in range(N_MUSCLES):
         out[TR.STIMULATION + i] = sim.u[i]
         out[TR.FORCE + i] = abs(sens[SENSOR_FORCE + i]) / sim.f_max[i]
@@ -305,10 +301,10 @@ class Walker:
             sensordata=d.sensordata, ctrl=d.ctrl, warning=d.warning.number, ids=self.ids,
             f_max=np.tile(F_MAX, N_LEGS), l0=l0, muscle_mass=muscle_masses(l0),
             lam=np.tile(LAMBDA, N_LEGS), hist=np.zeros((H, C.NOBS)), head=ints(1),
-            touch=ints(N_LEGS), si=ints(N_LEGS), sp=ints(N_LEGS), sp_prev=ints(N_LEGS),
-            theta_tar=np.zeros(1), d_last=np.zeros(1), warnings=ints(1), u=np.zeros(N_MUSCLES),
-            rates=np.zeros(N_MUSCLES), delay_long=delays[0], delay_medium=delays[1],
-            delay_short=delays[2], pelvis_low=pelvis_low(self.body),
+            phases=C.Phases(touch=ints(N_LEGS), si=ints(N_LEGS), sp=ints(N_LEGS),
+                            sp_prev=ints(N_LEGS), theta_tar=np.zeros(1)),
+            d_last=np.zeros(1), warnings=ints(1), u=np.zeros(N_MUSCLES),
+            rates=np.zeros(N_MUSCLES), delays=C.Delays(*delays), pelvis_low=pelvis_low(self.body),
             body_mass=float(self.body.mass),
             weight=float(m.body_mass.sum()) * float(-m.opt.gravity[2]))
         self._no_eps = np.zeros(N_MUSCLES)
@@ -341,4 +337,4 @@ class Walker:
     @property
     def touch(self) -> tuple[bool, ...]:
         """Foot on the ground, per leg (right first)."""
-        return tuple(bool(t) for t in self.sim.touch)
+        return tuple(bool(t) for t in self.sim.phases.touch)
