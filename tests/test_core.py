@@ -10,7 +10,7 @@ from reflexlib.physics import params as P
 from reflexlib.physics.energy import f_a, f_m, g_length, metabolic_rate, muscle_masses
 from reflexlib.physics.model import BODIES, Body, build_model, mjcf
 from reflexlib.physics.sim import pelvis_low, stopped
-from reflexlib.physics.trial import Setup, evaluate, run_trial, walker_for
+from reflexlib.physics.trial import Noise, Setup, TrialTerms, evaluate, run_trial, walker_for
 
 # ---- model ---------------------------------------------------------------------------------------
 
@@ -390,8 +390,8 @@ def test_unstable_simulation_ends_as_a_fall():
     w.reset(P.REFERENCE_GAIT)
     w.data.qvel[3] = 1e12                      # beyond MuJoCo's mjMAXVAL: flagged as unstable
     steps, fall, energy, cost, sum_vx, x = run_trial(
-        w.sim, P.REFERENCE_GAIT.copy(), 100, np.zeros((0, 16)), 1000, 1.25, 1.0, 5.0, 5000.0, 702,
-        700, 0.05, np.zeros(700))
+        w.sim, P.REFERENCE_GAIT.copy(), 1.25, TrialTerms(100, 1.0, 5.0, 5000.0, 702, 700, 0.05),
+        Noise(np.zeros((0, 16)), 1000))
     assert fall == 3 and steps == 1
     w.reset(P.REFERENCE_GAIT)                       # a reset walker walks again
     assert w.step(P.REFERENCE_GAIT)[1] is None

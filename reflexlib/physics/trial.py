@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -26,7 +27,7 @@ from .sim import (CONTROL_DT, FALL_NONE, FALL_REASONS, FALL_STOPPED, FALL_UNSTAB
                   STOP_SPEED, STOP_WINDOW, Walker, control_step, record_vx, stopped)
 
 __all__ = ["Setup", "TrialResult", "evaluate", "walker_for", "SETUPS", "PRESETS", "START_VECTORS",
-           "REFERENCE_VECTORS", "STARTS", "PaperStart"]
+           "REFERENCE_VECTORS", "STARTS", "PaperStart", "TrialTerms", "Noise", "run_trial"]
 
 
 @dataclass(frozen=True)
@@ -198,11 +199,50 @@ def walker_for(body: str | Body, delays: tuple) -> Walker:
     return Walker(body, delays)
 
 
+class TrialTerms(NamedTuple):
+    """The constants of one trial's loop (docs/objective.md "One evaluation trial", "When a trial
+    ends: falls and the stop rule", "Cost function f"), as :func:`run_trial` takes them.
+
+    ``T``: control steps at most; ``alpha_t``, ``alpha_v``: the weights of the per-step cost c_t;
+    ``fall_penalty``: added at a fall while t < ``fall_window``; the stop rule: from step
+    ``stop_window`` + 1 on, |mean of the previous ``stop_window`` v_x| below ``stop_speed``
+    (m/s). The end term α_c · (CoT − 0.3) and the cap are :func:`evaluate`'s.
+    """
+
+    T: int
+    alpha_t: float
+    alpha_v: float
+    fall_penalty: float
+    fall_window: int
+    stop_window: int
+    stop_speed: float
+
+    @classmethod
+    def of(cls, setup: "Setup") -> "TrialTerms":
+        """The terms of ``setup``."""
+        return cls(T=int(setup.T), alpha_t=float(setup.alpha_t), alpha_v=float(setup.alpha_v),
+                   fall_penalty=float(setup.fall_penalty), fall_window=int(setup.fall_window),
+                   stop_window=int(setup.stop_window), stop_speed=float(setup.stop_speed))
+
+
+class Noise(NamedTuple):
+    """The optimisation noise of a trial (docs/controller.md "Optimisation noise"): from control
+    step ``start`` (0-based) on, step t multiplies its stimulations by (1 + ``eps[t − start]``);
+    ``eps`` of shape (steps, N_MUSCLES), zero rows for a trial without noise."""
+
+    eps: np.ndarray
+    start: int
+
+
 @njit(cache=True)
-def run_trial(sim, p, T, eps, noise_start, v_tar, alpha_t, alpha_v, fall_penalty, fall_window,
-              stop_window, stop_speed, vx_ring):
-    """The trial loop. Returns (steps, fall code (:data:`reflexlib.physics.sim.FALL_REASONS`), energy,
-    running cost without the end term, sum of v_x, x at the end)."""
+def run_trial(sim, p, v_tar, terms, noise):
+    """The trial loop of docs/objective.md "One evaluation trial": parameters ``p`` at target
+    ``v_tar`` (m/s) under ``terms`` (:class:`TrialTerms`) with ``noise`` (:class:`Noise`).
+    Returns (steps, fall code (:data:`reflexlib.physics.sim.FALL_REASONS`), energy, running cost
+    without the end term, sum of v_x, x at the end)."""
+    T, alpha_t, alpha_v, fall_penalty, fall_window, stop_window, stop_speed = terms
+    eps, noise_start = noise
+    vx_ring = np.zeros(stop_window)
     qpos, qvel, ids = sim.qpos, sim.qvel, sim.ids
     energy = 0.0
     cost = 0.0
@@ -259,10 +299,8 @@ def evaluate(params, v_tar: float, *, setup: Setup | None = None, noise_seed=Non
     w = walker_for(setup.body, setup.delays)
     w.reset(p)
     eps = noise_draws(setup, noise_seed) if noise_seed is not None else np.zeros((0, N_MUSCLES))
-    ring = np.zeros(setup.stop_window)
     steps, fall, energy, cost, sum_vx, x = run_trial(
-        w.sim, p, setup.T, eps, setup.noise_start, v, setup.alpha_t, setup.alpha_v,
-        setup.fall_penalty, setup.fall_window, setup.stop_window, setup.stop_speed, ring)
+        w.sim, p, v, TrialTerms.of(setup), Noise(eps, int(setup.noise_start)))
     cot = cost_of_transport(energy, x, w.body.mass)
     f = cost + setup.alpha_c * (cot - setup.cot_offset)
     if not (f < setup.cost_cap):      # also NaN or inf
