@@ -20,6 +20,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -43,7 +44,7 @@ STRIKE_MIN_SWING = 10
 
 __all__ = ["GaitProtocol", "GaitResult", "generated_gait", "retry_offset", "speed_control", "Schedule",
            "gait_sweep", "run_gait", "ramp_toward", "modulate", "modulator_coefficients",
-           "SPEED_CONTROL_A", "SPEED_CONTROL_B"]
+           "Modulation", "SpeedSchedule", "Window", "SPEED_CONTROL_A", "SPEED_CONTROL_B"]
 
 
 @dataclass(frozen=True)
@@ -124,27 +125,80 @@ def modulate(W, v, clip, bounds, out):
         out[i] = s
 
 
-@njit(cache=True)
-def run_gait(sim, p_ref, W, clip, bounds, cmd, schedule_ends, start_target, ramp_step, ramp_every,
-             switch_x, measure_from, measure_to, max_steps, body_mass, trace, follow_from=-1,
-             at_strike=False):
-    """The loop of docs/protocol.md §3, written as docs/protocol.md §3 gives it.
+class Modulation(NamedTuple):
+    """P(v) as :func:`run_gait` evaluates it (docs/protocol.md §2): ``W`` the 56 × (degree + 1)
+    coefficients in NAMES order (P_i(v) = Σ_k W[i, k] v^k), clipped to ``bounds`` (56 × 2) when
+    ``clip`` (:func:`modulate`)."""
 
-    ``cmd`` is the commanded target per control step counted from the switch (its last value holds
-    on; one value for a generated gait). Returns (status, speed, cot, x, steps, fall code, trace
-    rows): status 1 = reached measure_to, 2 = schedule finished, 0 = fell, stopped or ran out of
-    steps. With a schedule (speed control, which has no distance to reach) the trial's stop rule
-    of docs/objective.md also applies (:func:`reflexlib.physics.sim.stopped`, the trial's convention): a walker
-    whose previous STOP_WINDOW v_x average below STOP_SPEED in magnitude has stopped (fall code 4),
-    so that standing still or sitting is not counted as walking.
+    W: np.ndarray
+    clip: bool
+    bounds: np.ndarray
 
-    Two options of the transitions study (:mod:`reflexlib.modulator.transitions`; off by default, and then
-    nothing here differs): from ``follow_from`` control steps after the switch on (``>= 0``) the
-    target *is* the command, with no 0.005 m/s per 10 steps limiter; with ``at_strike`` the
-    parameters then follow a changed target only at a heel strike (a touch-down after at least
-    STRIKE_MIN_SWING steps of swing), stride-synchronised. The trace's ``target`` column holds
-    the speed the parameters were last evaluated at (without the options always the target).
+
+class SpeedSchedule(NamedTuple):
+    """The gait's speed schedule (docs/protocol.md §3, "Speed control (Fig 9)"): what the target
+    does once the modulator has taken over.
+
+    ``cmd``: the commanded speed per control step counted from the switch (its last value holds
+    on; one value, v_tar, for a generated gait); ``ends``: the run ends with the schedule (speed
+    control) rather than at ``measure_to``; ``start_target``: the target while the reference gait
+    walks; the rate limiter: ``ramp_step`` m/s toward the command every ``ramp_every`` control
+    steps (:func:`ramp_toward`). The transitions study's options (:mod:`reflexlib.modulator.transitions`,
+    docs/transitions.md; off by default): from ``follow_from`` control steps after the switch on
+    (``>= 0``) the target is the command itself, and with ``at_strike`` the parameters then
+    follow it at heel strikes only.
     """
+
+    cmd: np.ndarray
+    ends: bool
+    start_target: float
+    ramp_step: float
+    ramp_every: int
+    follow_from: int = -1
+    at_strike: bool = False
+
+
+class Window(NamedTuple):
+    """Where along the walk a gait changes and is measured (docs/protocol.md §3), each distance
+    already shifted by the run's offset r (§3 "Retry with a shifted window"): the modulator takes
+    over past ``switch_x``, speed and CoT are measured from ``measure_from``, a gait past
+    ``measure_to`` is steady (m); ``max_steps`` control steps at most."""
+
+    switch_x: float
+    measure_from: float
+    measure_to: float
+    max_steps: int
+
+
+@njit(cache=True)
+def run_gait(sim, p_ref, modulation, schedule, window, trace):
+    """The loop of docs/protocol.md §3, written as docs/protocol.md §3 gives it: the reference
+    gait ``p_ref`` until the switch, then P(target) of ``modulation`` (:class:`Modulation`), the
+    target following ``schedule`` (:class:`SpeedSchedule`) within ``window`` (:class:`Window`);
+    energy and CoT with the walker's M_body (``sim.body_mass``). Per-step rows go to ``trace``
+    (rows × N_TRACE; no rows, no trace).
+
+    ``schedule.cmd`` is the commanded target per control step counted from the switch (its last
+    value holds on; one value for a generated gait). Returns (status, speed, cot, x, steps, fall
+    code, trace rows): status 1 = reached measure_to, 2 = schedule finished, 0 = fell, stopped or
+    ran out of steps. With a schedule that ends (speed control, which has no distance to reach)
+    the trial's stop rule of docs/objective.md also applies (:func:`reflexlib.physics.sim.stopped`,
+    the trial's convention): a walker whose previous STOP_WINDOW v_x average below STOP_SPEED in
+    magnitude has stopped (fall code 4), so that standing still or sitting is not counted as
+    walking.
+
+    Two options of the transitions study (:mod:`reflexlib.modulator.transitions`; off by default,
+    and then nothing here differs): from ``follow_from`` control steps after the switch on
+    (``>= 0``) the target *is* the command, with no 0.005 m/s per 10 steps limiter; with
+    ``at_strike`` the parameters then follow a changed target only at a heel strike (a touch-down
+    after at least STRIKE_MIN_SWING steps of swing), stride-synchronised. The trace's ``target``
+    column holds the speed the parameters were last evaluated at (without the options always the
+    target).
+    """
+    W, clip, bounds = modulation
+    cmd, schedule_ends, start_target, ramp_step, ramp_every, follow_from, at_strike = schedule
+    switch_x, measure_from, measure_to, max_steps = window
+    body_mass = sim.body_mass
     qpos, qvel, ids = sim.qpos, sim.qvel, sim.ids
     vx_ring = np.zeros(STOP_WINDOW)
     vx_sum = 0.0
@@ -241,11 +295,16 @@ def _run(modulator, cmd: np.ndarray, schedule_ends: bool, setup: Setup, protocol
     w = walker_for(setup.body, setup.delays)
     w.reset(ref)
     trace = np.zeros((trace_rows, N_TRACE))
-    out = run_gait(w.sim, ref, W, clip, P.BOUNDS, np.ascontiguousarray(cmd, dtype=np.float64),
-                   schedule_ends, protocol.start_target, protocol.ramp_step, protocol.ramp_every,
-                   protocol.switch_x + offset, protocol.measure_from + offset,
-                   protocol.measure_to + offset, protocol.max_steps, w.body.mass, trace,
-                   int(follow_from), bool(at_strike))
+    schedule = SpeedSchedule(cmd=np.ascontiguousarray(cmd, dtype=np.float64),
+                             ends=bool(schedule_ends), start_target=float(protocol.start_target),
+                             ramp_step=float(protocol.ramp_step),
+                             ramp_every=int(protocol.ramp_every), follow_from=int(follow_from),
+                             at_strike=bool(at_strike))
+    window = Window(switch_x=float(protocol.switch_x + offset),
+                    measure_from=float(protocol.measure_from + offset),
+                    measure_to=float(protocol.measure_to + offset),
+                    max_steps=int(protocol.max_steps))
+    out = run_gait(w.sim, ref, Modulation(W, bool(clip), P.BOUNDS), schedule, window, trace)
     status, speed, cot, x, steps, fall, rows = out
     df = pd.DataFrame(trace[:rows], columns=TRACE_COLUMNS) if trace_rows else None
     reason = FALL_REASONS[int(fall)]
