@@ -10,7 +10,7 @@ from reflexlib.physics import params as P
 from reflexlib.physics.energy import f_a, f_m, g_length, metabolic_rate, muscle_masses
 from reflexlib.physics.model import BODIES, Body, build_model, mjcf
 from reflexlib.physics.sim import pelvis_low, stopped
-from reflexlib.physics.trial import Setup, evaluate, run_trial, walker_for
+from reflexlib.physics.trial import Noise, Setup, TrialTerms, evaluate, run_trial, walker_for
 
 # ---- model ---------------------------------------------------------------------------------------
 
@@ -216,10 +216,10 @@ def test_simbicon_target_on_sp_onset_only():
     h[head, C.LEG + C.OTH] = 0.0
     touch, si, sp = np.array([0, 1]), np.zeros(2, np.int64), np.zeros(2, np.int64)
     prev, tar, u = np.zeros(2, np.int64), np.array([q["phi_h_off_SP"]]), np.zeros(16)
-    C.stimulation(p, h, head, touch, si, sp, prev, tar, 4, 2, 1, u)
+    C.stimulation(p, h, head, C.Phases(touch, si, sp, prev, tar), C.Delays(4, 2, 1), u)
     assert tar[0] == pytest.approx(q["phi_h_off_SP"] - q["c_d"] * 0.3 + q["c_v"] * 1.1, abs=1e-15)
     h[0, C.OD] = 0.0
-    C.stimulation(p, h, head, touch, si, sp, prev, tar, 4, 2, 1, u)   # SP still on: no new target
+    C.stimulation(p, h, head, C.Phases(touch, si, sp, prev, tar), C.Delays(4, 2, 1), u)   # SP still on: no new target
     assert tar[0] == pytest.approx(q["phi_h_off_SP"] - q["c_d"] * 0.3 + q["c_v"] * 1.1, abs=1e-15)
 
 
@@ -249,7 +249,7 @@ def test_delays_step_input_arrives_k_steps_later(delays):
         if step == 3:                              # the step input is recorded at step 3
             h[head, C.OF + C.SOL] = 0.5
             h[head, C.OF + C.VAS] = 0.5
-        C.stimulation(p, h, head, touch, si, sp, prev, tar, dl, dm, ds, u)
+        C.stimulation(p, h, head, C.Phases(touch, si, sp, prev, tar), C.Delays(dl, dm, ds), u)
         if base is None:
             base = u.copy()
         for m, (idx, k) in probes.items():
@@ -390,8 +390,8 @@ def test_unstable_simulation_ends_as_a_fall():
     w.reset(P.REFERENCE_GAIT)
     w.data.qvel[3] = 1e12                      # beyond MuJoCo's mjMAXVAL: flagged as unstable
     steps, fall, energy, cost, sum_vx, x = run_trial(
-        w.sim, P.REFERENCE_GAIT.copy(), 100, np.zeros((0, 16)), 1000, 1.25, 1.0, 5.0, 5000.0, 702,
-        700, 0.05, np.zeros(700))
+        w.sim, P.REFERENCE_GAIT.copy(), 1.25, TrialTerms(100, 1.0, 5.0, 5000.0, 702, 700, 0.05),
+        Noise(np.zeros((0, 16)), 1000))
     assert fall == 3 and steps == 1
     w.reset(P.REFERENCE_GAIT)                       # a reset walker walks again
     assert w.step(P.REFERENCE_GAIT)[1] is None
