@@ -98,3 +98,60 @@ def test_the_source_hash_covers_the_compiled_code_and_the_physics():
             "modulator/gait.py"} <= names
     assert all(n.startswith("physics/") or b"njit" in (PACKAGE / n).read_bytes() for n in names)
     assert "cli.py" not in names and "report/claims.py" not in names
+
+
+def _planning_code() -> str:
+    """What a process that plans the workflow runs before its first job: the module-level imports
+    of the Snakefile and of every rule file it includes, then the config's check and validation as
+    the Snakefile makes them."""
+    files = [ROOT / "Snakefile", *sorted((ROOT / "workflow" / "rules").glob("*.smk"))]
+    imports = [line for f in files for line in f.read_text().splitlines() if line.startswith(("import ", "from "))]
+    assert any("reflexlib" in line for line in imports) and any("validate" in line for line in imports)
+    return "\n".join(imports + [
+        "import yaml",
+        "config = yaml.safe_load(open('config.yaml'))",
+        "check_config(config, 'workflow/schemas/config.schema.yaml', root='.')",
+        "validate(config, 'workflow/schemas/config.schema.yaml')",
+    ])
+
+
+SLOW_IMPORTS = ("cma", "lark", "matplotlib.pyplot")
+
+
+@pytest.mark.parametrize("what", ["planning", "papermill"])
+def test_planning_imports_nothing_slow(what):
+    """Every Snakemake process plans the workflow (a dry run, each cluster job, each papermill
+    run): it imports neither pycma (which imports matplotlib.pyplot; reflexlib.search.sampler
+    imports it where a strategy is made) nor lark (which jsonschema >= 4.24 imports through
+    rfc3987-syntax, compiling its grammars at import: pyproject.toml pins jsonschema below 4.24).
+    Nor does papermill, which imports jsonschema through nbformat."""
+    code = _planning_code() if what == "planning" else "import papermill"
+    code += f"\nimport sys\nprint(sorted(m for m in {SLOW_IMPORTS!r} if m in sys.modules))"
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split("\n")[-2] == "[]", f"{what} imports {r.stdout.strip()}"
+
+
+def test_a_pickled_strategy_unpickles_without_importing_pycma_first(tmp_path):
+    """A checkpoint holds pycma objects; the sampler no longer imports pycma at module level, so
+    a resumed chain's process unpickles a strategy before anything imports pycma: the pickle
+    imports it, and the strategy samples as the pickled one would have."""
+    path = tmp_path / "es.pickle"
+    make = ("import pickle, sys, numpy as np\n"
+            "from reflexlib.search.sampler import cma_strategy\n"
+            "es = cma_strategy(np.ones(3), np.ones(3), 0.1, 8, 4, 1)\n"
+            f"pickle.dump(es, open({str(path)!r}, 'wb'))\n"
+            "print(es.ask(1)[0].tolist())")
+    read = ("import pickle, sys\n"
+            "from reflexlib.search import sampler\n"
+            "assert 'cma' not in sys.modules, 'the sampler imports pycma'\n"
+            f"es = pickle.load(open({str(path)!r}, 'rb'))\n"
+            "assert type(es).__module__.startswith('cma.')\n"
+            "print(es.ask(1)[0].tolist())")
+    outs = []
+    for code in (make, read):
+        r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        outs.append(r.stdout)
+    # the unpickled strategy draws what the pickled one drew next: its generator came along
+    assert outs[1] == outs[0] and len(eval(outs[1])) == 3

@@ -6,12 +6,19 @@ sampled"; :mod:`reflexlib.search.chain` has the whole story). The start search
 from __future__ import annotations
 
 import copy
+from typing import TYPE_CHECKING
 
-import cma
 import numpy as np
 
 from ..physics import params as P
 from .settings import MIN_POPSIZE, ChainSettings
+
+if TYPE_CHECKING:
+    # pycma is imported where a strategy is made (cma_strategy), not here: it imports
+    # matplotlib.pyplot, and every process that plans the workflow imports this module (a
+    # Snakemake dry run, each cluster job, each notebook's kernel) and never makes a strategy. A
+    # checkpoint's strategy imports pycma by itself when it is unpickled.
+    import cma
 
 __all__ = ["new_strategy", "cma_strategy", "ask_in_bounds", "injected", "sampling_covariance", "carry_over",
            "noise_seed", "MAX_REDRAWS", "MIN_POPSIZE"]
@@ -43,6 +50,7 @@ def cma_strategy(mean, stds, sigma0: float, popsize: int, mu: int, seed: int) ->
             "randn": np.random.RandomState(seed).randn, "CMA_mirrors": 0,
             "verbose": -9, "verb_disp": 0, "verb_log": 0, "maxiter": np.inf, "tolfun": 0,
             "tolfunhist": 0, "tolflatfitness": np.inf, "tolx": 0, "tolstagnation": np.inf}
+    import cma
     return cma.CMAEvolutionStrategy(np.asarray(mean, float).tolist(), sigma0, opts)
 
 
