@@ -20,7 +20,9 @@ conditions:
     M: 10
     gait_targets: [1.0, 1.1, 1.2, 1.3]
     cot_range: [1.0, 1.3]
-    substitution: true
+    # six of the 56 substitutions: the paper's three leaders (G_HFL, l_off_HAM, theta_ref), the
+    # circuits' other two parameters, and one outside the circuits
+    substitution: [G_SOL, G_HFL, G_HAMHFL, l_off_HFL, l_off_HAM, theta_ref]
   other_cost:
     cost: {alpha_c: 2500, alpha_v: 5, alpha_t: 0}
     seeds: [1]

@@ -125,6 +125,9 @@ def test_a_start_not_found_stops_its_condition(snakemake, tmp_path):
      "does not divide"),
     ("conditions:\n  normal:\n    chains: {up: [1.3, 1.4], down: [1.2, 1.1], step: 0.1}\n    degree: 6\n",
      "degree 6 is too high"),
+    ("conditions:\n  normal:\n    substitution: [G_HFL, thetaref]\n", "unknown parameter 'thetaref' (did you mean theta_ref?)"),
+    ("conditions:\n  normal:\n    substitution: [G_HFL, G_HFL]\n", "substitution names G_HFL more than once"),
+    ("conditions:\n  normal:\n    substitution: G_HFL\n", "conditions.normal.substitution: 'G_HFL' is not of type 'boolean', 'array'"),
 ])
 def test_bad_config_fails_before_any_job(snakemake, tmp_path, text, names):
     bad = tmp_path / "bad.yaml"
@@ -176,6 +179,46 @@ def test_config_errors_in_a_few_lines_each():
     assert body[0] == "unknown key conditions.normal.body.scael (did you mean scale?)", body
     value = config_errors({"run": ["normal"], "conditions": {"normal": {"popsize": 2}}}, schema)
     assert value == ["conditions.normal.popsize: 2 is less than the minimum of 3"]
+
+
+def _validated(**conditions) -> dict:
+    from snakemake.utils import validate
+    cfg = {"results": "out", "run": list(conditions), "conditions": conditions}
+    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
+    return cfg
+
+
+def test_substitution_takes_all_none_or_the_parameters_named():
+    """Config ``substitution``: true (the default) substitutes all 56 parameters, false none, a
+    list those it names, in the paper's order (reflexlib.physics.params.NAMES) whatever the
+    list's; the substitution family then holds the baseline and exactly those variants."""
+    import numpy as np
+    from reflexlib.modulator.pwls import Modulator
+    from reflexlib.physics import params as P
+    from reflexlib.study import condition, families
+    cfg = _validated(default={}, all={"substitution": True}, none={"substitution": False},
+                     some={"substitution": ["theta_ref", "G_SOL", "l_off_HAM"]}, empty={"substitution": []})
+    subs = {c: condition(cfg, c).substitution for c in cfg["run"]}
+    assert subs["default"] == subs["all"] == tuple(P.NAMES) and len(P.NAMES) == 56
+    assert subs["none"] == subs["empty"] == ()
+    assert subs["some"] == ("G_SOL", "l_off_HAM", "theta_ref")
+    mods = {a: Modulator(np.full((56, 1), float(a)), speed_range=(1.0, 1.3)) for a in condition(cfg, "some").A}
+    some = families(condition(cfg, "some"), mods)
+    assert list(some["substitution"]) == ["base", "G_SOL", "l_off_HAM", "theta_ref"]
+    assert list(families(condition(cfg, "all"), mods)["substitution"]) == ["base", *P.NAMES]
+    assert "substitution" not in families(condition(cfg, "none"), mods)
+    assert "substitution" not in families(condition(cfg, "empty"), mods)
+
+
+@pytest.mark.parametrize("names, said", [
+    (["G_HFL", "G_HFX"], "conditions.c.substitution: unknown parameter 'G_HFX' (did you mean G_HFL?); the 56 are reflexlib.physics.params.NAMES"),
+    (["theta_ref", "G_HFL", "theta_ref", "G_HFL", "G_SOL"], "conditions.c.substitution names G_HFL, theta_ref more than once"),
+])
+def test_substitution_refuses_an_unknown_or_repeated_name(names, said):
+    from reflexlib.study import condition
+    with pytest.raises(ValueError) as e:
+        condition(_validated(c={"substitution": names}), "c")
+    assert str(e.value).startswith(said), str(e.value)
 
 
 @pytest.mark.workflow

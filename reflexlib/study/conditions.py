@@ -92,7 +92,9 @@ class Condition:
     gait_targets: tuple
     cot_range: tuple
     max_miss: float
-    substitution: bool
+    #: the parameters of the single substitutions (Figs 11–12), in the paper's order
+    #: (reflexlib.physics.params.NAMES): all 56 (config ``true``), none (``false``) or those listed
+    substitution: tuple
     protocol: GaitProtocol = field(default_factory=GaitProtocol)
     #: given modulators {A: CSV path} instead of a search (e.g. the paper's published ones)
     modulators: dict | None = None
@@ -205,6 +207,26 @@ def replaced_chains(results, name: str, seeds: tuple) -> tuple:
     return out
 
 
+def _substitution(name: str, spec) -> tuple:
+    """The substituted parameters of condition ``name`` (config ``substitution``): ``true`` all
+    56, ``false`` none, a list those it names, in the paper's order; a name that is not one of
+    the 56, or is named twice, raises ValueError."""
+    if spec is True or spec is False:
+        return tuple(P.NAMES) if spec else ()
+    names = [str(k) for k in spec]
+    unknown = [k for k in names if k not in P.INDEX]
+    if unknown:
+        import difflib
+        close = {k: difflib.get_close_matches(k, P.NAMES, n=1) for k in unknown}
+        said = ", ".join(f"{k!r}" + (f" (did you mean {c[0]}?)" if c else "") for k, c in close.items())
+        raise ValueError(f"conditions.{name}.substitution: unknown parameter {said}; the 56 are "
+                         f"reflexlib.physics.params.NAMES ({', '.join(P.NAMES[:3])}, ..., {P.NAMES[-1]})")
+    twice = sorted({k for k in names if names.count(k) > 1}, key=P.INDEX.get)
+    if twice:
+        raise ValueError(f"conditions.{name}.substitution names {', '.join(twice)} more than once")
+    return tuple(sorted(names, key=P.INDEX.get))
+
+
 def condition(config: dict, name: str) -> Condition:
     """The condition ``name`` of a (validated) config."""
     conds = config["conditions"]
@@ -254,7 +276,7 @@ def condition(config: dict, name: str) -> Condition:
         sigma0=float(c["sigma0"]), A=A, M=int(c["M"]), modulators=given,
         degree=degree, gait_targets=tuple(float(v) for v in c["gait_targets"]),
         cot_range=cot_range, max_miss=float(c["max_miss"]),
-        substitution=bool(c["substitution"]), protocol=GaitProtocol(**gp),
+        substitution=_substitution(name, c["substitution"]), protocol=GaitProtocol(**gp),
         start_search=dict(config.get("start_search", {})) if searched and not given else None)
     if not given:
         for d in ("up", "down"):          # the chain's own checks (popsize, mu, sigma0, ...)
@@ -269,15 +291,15 @@ def families(cond: Condition, modulators: dict) -> dict:
     """The named modulator variants of each gait family, from ``modulators`` {A: Modulator}.
 
     * "A": one variant per A (``A=1``, ``A=10``, …);
-    * "substitution": ``base`` (all A = 1) and, per parameter k, the A = 1 modulator with k's
-      function taken from the largest A (Figs 11–12);
+    * "substitution": ``base`` (all A = 1) and, per parameter k of ``cond.substitution``, the
+      A = 1 modulator with k's function taken from the largest A (Figs 11–12);
     * "circuits": ``base``, ``circuit1`` (G_HFL, l_off_HFL), ``circuit2`` (G_HAMHFL, l_off_HAM),
       ``circuits12`` and ``all`` (= the largest A) (Fig 14).
     """
     base, top = modulators[1.0], modulators[cond.A_max]
     out = {"A": {f"A={format_A(a)}": modulators[a] for a in cond.A}}
     if cond.substitution:
-        out["substitution"] = {"base": base, **{k: base.replace([k], top) for k in P.NAMES}}
+        out["substitution"] = {"base": base, **{k: base.replace([k], top) for k in cond.substitution}}
     out["circuits"] = {
         "base": base,
         "circuit1": base.replace(list(P.CIRCUIT_1), top),

@@ -5,6 +5,7 @@ import os
 import shlex
 
 from reflexlib.modulator.figure_runs import run_names
+from reflexlib.physics import params as reflexlib_params
 from reflexlib.study import FAMILIES, condition, format_A
 
 R = config["results"]
@@ -81,6 +82,17 @@ def get_modulator_source(cond, seed, A):
 
 def families(cond):
     return [f for f in FAMILIES if f != "substitution" or COND[cond].substitution]
+
+
+def gait_params(cond, family):
+    """What a gait table is made of beyond its inputs, for Snakemake's params check: the targets;
+    for the substitutions of some of the parameters (config substitution: a list), also which.
+    All 56 (substitution: true) add nothing, so the records of the runs made before still hold."""
+    targets = list(COND[cond].gait_targets)
+    names = COND[cond].substitution
+    if family == "substitution" and len(names) < len(reflexlib_params.NAMES):
+        return {"targets": targets, "substituted": list(names)}
+    return targets
 
 
 def get_gait_tables(cond):

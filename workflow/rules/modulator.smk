@@ -34,7 +34,7 @@ rule gaits:
         seed=r"\d+",
     params:
         cache=f"{R}/cache/gaits",
-        targets=lambda w: list(COND[w.cond].gait_targets),
+        targets=lambda w: gait_params(w.cond, w.family),
         protocol=lambda w: str(COND[w.cond].protocol),
     threads: WORKERS
     conda:

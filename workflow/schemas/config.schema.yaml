@@ -287,9 +287,13 @@ $defs:
           left_out: {type: array, items: {$ref: "#/$defs/gait_speed"}, description: "targets left out of every fit"}
           range: {type: array, items: {$ref: "#/$defs/gait_speed"}, minItems: 2, maxItems: 2, description: "[v_min, v_max] of ∫CoT"}
       substitution:
-        type: boolean
+        type: [boolean, array]
+        items: {type: string}
         default: true
-        description: run the 56 single-parameter substitutions (Figs 11–12)
+        description: >
+          the single-parameter substitutions (Figs 11–12): true runs all 56, false none, a list
+          those of the parameters it names (reflexlib.physics.params.NAMES; run in the paper's
+          order, each name once), e.g. a smaller study's
       modulators:
         type: object
         minProperties: 1
