@@ -32,18 +32,39 @@ SMOKE_RESULTS = "results/smoke; run"
 #: the session fixtures of runs: with pytest-xdist (``-n 2 --dist loadgroup``) the tests that read
 #: them run in one worker, so each run is made once (and one SLURM cluster runs at a time)
 SHARED_RUNS = {"smoke_study", "smoke_chain", "cluster"}
+#: other session fixtures that compute once per process (the published modulators' gaits): their
+#: readers form a group of their own, beside the shared runs'
+SHARED_GROUPS = {"published_gait": "published_gaits"}
+
+
+def xdist_group(item) -> str | None:
+    """The pytest-xdist group of a test: the shared runs' (:data:`SHARED_RUNS`) for a reader of
+    one of them; :data:`SHARED_GROUPS`'s for a reader of another shared session fixture; for a
+    test of a module-scoped fixture (made once per process), its module's; else none (any
+    worker)."""
+    names = set(getattr(item, "fixturenames", ()))
+    if SHARED_RUNS & names:
+        return "shared_runs"
+    for name, group in SHARED_GROUPS.items():
+        if name in names:
+            return group
+    defs = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
+    if any(d.scope == "module" for name in names for d in defs.get(name, ())):
+        return f"module:{item.module.__name__}"
+    return None
 
 
 def pytest_collection_modifyitems(config, items):
     """A test that runs the workflow (a dry run included) or a SLURM cluster is slow: the fast
-    tier (``-m "not slow"``) leaves it out. Under pytest-xdist, the readers of the shared runs
-    form one group."""
+    tier (``-m "not slow"``) leaves it out. Under pytest-xdist, the readers of a shared fixture
+    form one group (:func:`xdist_group`)."""
     xdist = config.pluginmanager.hasplugin("xdist")
     for item in items:
         if item.get_closest_marker("workflow") or item.get_closest_marker("slurm"):
             item.add_marker(pytest.mark.slow)
-        if xdist and SHARED_RUNS & set(getattr(item, "fixturenames", ())):
-            item.add_marker(pytest.mark.xdist_group("shared_runs"))
+        group = xdist_group(item) if xdist else None
+        if group:
+            item.add_marker(pytest.mark.xdist_group(group))
 
 
 def copy_checkout(repo: Path) -> Path:
