@@ -29,12 +29,14 @@ NOT_COPIED = shutil.ignore_patterns(".snakemake", ".venv", "results", ".git", "_
 SMOKE_RESULTS = "results/smoke; run"
 
 
-#: the session fixtures of runs: with pytest-xdist (``-n 2 --dist loadgroup``) the tests that read
-#: them run in one worker, so each run is made once (and one SLURM cluster runs at a time)
-SHARED_RUNS = {"smoke_study", "smoke_chain", "cluster"}
-#: other session fixtures that compute once per process (the published modulators' gaits): their
-#: readers form a group of their own, beside the shared runs'
-SHARED_GROUPS = {"published_gait": "published_gaits"}
+#: the smoke study and the SLURM cluster: with pytest-xdist (``-n 2 --dist loadgroup``) the tests
+#: that read them run in one worker, so the study is made once (the SLURM comparison reads it as
+#: its local run) and one SLURM cluster runs at a time
+SHARED_RUNS = {"smoke_study", "cluster"}
+#: other session fixtures made once per process, each read by a group of its own, which may run
+#: beside the shared runs': the smoke chain (its own run, in a results folder of its own) and the
+#: published modulators' gaits
+SHARED_GROUPS = {"smoke_chain": "smoke_chain", "published_gait": "published_gaits"}
 
 
 def xdist_group(item) -> str | None:
