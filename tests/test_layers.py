@@ -136,22 +136,19 @@ def test_a_pickled_strategy_unpickles_without_importing_pycma_first(tmp_path):
     """A checkpoint holds pycma objects; the sampler no longer imports pycma at module level, so
     a resumed chain's process unpickles a strategy before anything imports pycma: the pickle
     imports it, and the strategy samples as the pickled one would have."""
+    import pickle
+    import numpy as np
+    from reflexlib.search.sampler import cma_strategy
     path = tmp_path / "es.pickle"
-    make = ("import pickle, sys, numpy as np\n"
-            "from reflexlib.search.sampler import cma_strategy\n"
-            "es = cma_strategy(np.ones(3), np.ones(3), 0.1, 8, 4, 1)\n"
-            f"pickle.dump(es, open({str(path)!r}, 'wb'))\n"
-            "print(es.ask(1)[0].tolist())")
+    es = cma_strategy(np.ones(3), np.ones(3), 0.1, 8, 4, 1)
+    path.write_bytes(pickle.dumps(es))
     read = ("import pickle, sys\n"
             "from reflexlib.search import sampler\n"
             "assert 'cma' not in sys.modules, 'the sampler imports pycma'\n"
             f"es = pickle.load(open({str(path)!r}, 'rb'))\n"
             "assert type(es).__module__.startswith('cma.')\n"
             "print(es.ask(1)[0].tolist())")
-    outs = []
-    for code in (make, read):
-        r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
-        assert r.returncode == 0, r.stderr
-        outs.append(r.stdout)
-    # the unpickled strategy draws what the pickled one drew next: its generator came along
-    assert outs[1] == outs[0] and len(eval(outs[1])) == 3
+    r = subprocess.run([sys.executable, "-c", read], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    # the unpickled strategy draws what the pickled one draws next: its generator came along
+    assert eval(r.stdout) == es.ask(1)[0].tolist()
