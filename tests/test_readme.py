@@ -127,12 +127,13 @@ def test_a_replaced_chain_is_planned_in_its_dataset(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     jobs = job_counts(r.stdout)
     assert (jobs["chain"], jobs["dataset"]) == (6, 3), r.stdout
-    # docs/study.md's study command: rule chains is the datasets' chains alone (not the lost one)
+    # docs/study.md's study command: rule chains is the datasets' chains and the lost one (notebook
+    # 01 reads its whole record, so the study command finishes it too)
     r = plan("chains")
     assert r.returncode == 0, r.stdout + r.stderr
     jobs = job_counts(r.stdout)
-    assert jobs == {"chain": 6, "chains": 1, "total": 7}, r.stdout
-    assert "seed4_down/summary.json" in r.stdout and "seed1_down/summary.json" not in r.stdout
+    assert jobs == {"chain": 7, "chains": 1, "total": 8}, r.stdout
+    assert "seed1_down/summary.json" in r.stdout and "seed4_down/summary.json" in r.stdout
     record.write_text(json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 2, "why": "lost"}]}))
     r = plan()
     assert r.returncode != 0 and f"{record}: seed1_down -> seed 2" in r.stdout + r.stderr
