@@ -5,14 +5,15 @@
 
 The short body's published search logs (Fig 18a; ``search_targets.csv`` and
 ``search_generations.csv.gz`` beside the config's ``published_logs``) do not fit objective.md's
-cost at the targets they are logged under: at 1.2 and 1.3 m/s their walkers walk at a median
-0.87 / 0.95 m/s, slower than the start gait, yet score f ≈ -2700 in their very first generation,
-where the start gait itself scores -1436 / -273 in our model (docs/short_body_target.md). This runs the study's own chain, :func:`reflexlib.search.run_chain`,
-with the settings the workflow gives the short_body chains (:func:`reflexlib.study.condition` of
-config.yaml, ``Condition.chain_settings``), cut to the first target (1.3 up, 1.2 down) and
-GENERATIONS generations, with that target multiplied by each SCALE, in a scratch folder. The
-start injection, bounds by rejection, sampling seeds and noise seeds are the chain's (the noise
-seeds follow the target, so a scaled run's noise differs from the study's).
+cost at the targets they are logged under: at 1.2 and 1.3 m/s their walkers walk at a median 0.87 /
+0.95 m/s, slower than the start gait, yet score f ≈ -2700 in their very first generation, where the
+start gait itself scores -1436 / -273 in our model (docs/short_body_target.md). This runs the
+study's own chain, :func:`reflexlib.search.run_chain`, with the settings the workflow gives the
+short_body chains (:func:`reflexlib.study.condition` of config.yaml, ``Condition.chain_settings``),
+cut to the first target (1.3 up, 1.2 down) and GENERATIONS generations, with that target multiplied
+by each SCALE, in a scratch folder. The start injection, bounds by rejection, sampling seeds and
+noise seeds are the chain's (the noise seeds follow the target, so a scaled run's noise differs
+from the study's).
 
 Per run it records the mean f, the best f so far and the walking fraction per generation, and the
 median speed and CoT of its walking samples; it compares them with the published short_body chains
