@@ -40,6 +40,8 @@ conditions:
     setup: short_body          # body short (the published model's geometry), start short_body
     seeds: [1, 2]
     chains: {up: [1.3, 1.6], down: [1.2, 0.4], step: 0.1}   # as the published run: 4 up targets
+    target_scale: 0.8          # searched at 0.8 x those targets (1.04-1.28 up, 0.96-0.32 down): the
+                               # speeds its published logs fit (docs/short_body_target.md)
     gait_targets: [0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1]
     cot_range: [0.5, 1.1]
     substitution: false

@@ -347,8 +347,8 @@ def study(tmp_path):
     _chain(tmp_path, "normal", "seed2_down", [(1.2, 1)], 100, 10.0)
     _chain(tmp_path, "other_cost", "seed1_up", [(1.3, 3)], 1000, 10.0, [(1.3, [1.3, 1.31])])
     from types import SimpleNamespace
-    conds = {"normal": SimpleNamespace(seeds=(1, 2), popsize=2),
-             "other_cost": SimpleNamespace(seeds=(1,), popsize=2)}
+    conds = {"normal": SimpleNamespace(seeds=(1, 2), popsize=2, target_scale=1.0),
+             "other_cost": SimpleNamespace(seeds=(1,), popsize=2, target_scale=1.0)}
     return tmp_path, conds
 
 
@@ -570,6 +570,25 @@ def test_walking_by_target_beside_the_published_chain_of_its_condition(study, tm
     assert w.loc[("normal", 2, "up", 1.3), "published_walking_fraction"] == 0.25
     assert w.loc[("other_cost", 1, "up", 1.3), "published_speed_median"] == 1.2366
     assert pd.isna(w.loc[("normal", 1, "down", 1.2), "published_walking_fraction"])  # not in the logs
+    assert w.loc[("other_cost", 1, "up", 1.3), "published_target"] == 1.3
+
+
+def test_a_scaled_condition_is_set_beside_the_published_chain_at_its_logged_target(study, tmp_path):
+    """A condition searching at target_scale × its config's targets (the short body, 0.8) is
+    compared with the published log of target / target_scale: here 1.3 / 0.5 = 2.6."""
+    from reflexlib.report import datasets as dsm
+    root, conds = study
+    conds["other_cost"].target_scale = 0.5
+    logs = tmp_path / "search_targets.csv"
+    pd.DataFrame([("other_cost", 1, "up", 1.3, 0.9, 1.0), ("other_cost", 1, "up", 2.6, 0.4, 1.2)],
+                 columns=["condition", "dataset", "chain", "target", "walking_fraction",
+                          "speed_median"]).to_csv(logs, index=False)
+    data = {(c, s): dsm.load_dataset(root, c, s) for c in conds for s in conds[c].seeds}
+    conv = {(c, s, d): g for c in conds for s in conds[c].seeds for d in ("up", "down")
+            if (g := dsm.load_convergence(root, c, s, d)) is not None}
+    w = dsm.dataset_tables(conds, list(conds), data, conv, published=dsm.published_by_target(logs))[1]
+    r = w.set_index(["condition", "dataset", "chain", "target"]).loc[("other_cost", 1, "up", 1.3)]
+    assert (r["published_target"], r["published_walking_fraction"], r["published_speed_median"]) == (2.6, 0.4, 1.2)
 
 
 def test_walking_by_target_beside_the_published_normal_1(study):
@@ -596,7 +615,7 @@ def test_walking_fractions_leave_the_injected_start_mean_out(tmp_path):
     _chain(tmp_path, "normal", "seed1_up", [(1.3, 3)], 1000, 10.0, [(1.3, [1.2, 1.25, 1.3, 1.28])],
            injected=True)
     _chain(tmp_path, "normal", "seed1_down", [(1.2, 3)], 1000, 10.0, [(1.2, [1.2])])
-    s, w, _ = _tables(tmp_path, {"normal": SimpleNamespace(seeds=(1,), popsize=2)})
+    s, w, _ = _tables(tmp_path, {"normal": SimpleNamespace(seeds=(1,), popsize=2, target_scale=1.0)})
     w = w.set_index(["chain", "target"])
     assert w.loc[("up", 1.3), "walking_fraction"] == pytest.approx(4 / 5)
     assert w.loc[("down", 1.2), "walking_fraction"] == pytest.approx(1 / 6)
@@ -619,7 +638,7 @@ def test_a_replaced_chain_is_in_no_dataset_and_its_seconds_stay_in_the_study(tmp
     (tmp_path / "normal" / "chains" / "replaced.json").write_text(json.dumps(
         {"replaced": [{"dataset": 1, "chain": "down", "seed": 4, "why": "lost walking at 1.1"}]}))
     rep = replaced_chains(tmp_path, "normal", (1,))
-    cond = SimpleNamespace(seeds=(1,), popsize=2, replaced=rep,
+    cond = SimpleNamespace(seeds=(1,), popsize=2, replaced=rep, target_scale=1.0,
                            chain_folders=lambda s: {"up": "seed1_up", "down": "seed4_down"})
     data = {("normal", 1): dsm.load_dataset(tmp_path, "normal", 1, cond.chain_folders(1))}
     assert sorted(data["normal", 1][0]["speed"]) == [1.15, 1.18, 1.2, 1.3, 1.31]

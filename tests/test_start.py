@@ -139,6 +139,19 @@ def test_auto_takes_the_papers_start_else_the_search():
         condition(cfg, "normal").start_settings()
 
 
+def test_a_target_scale_scales_the_chains_targets_only():
+    """target_scale multiplies each chain target (the short body searches at 0.8 × the published
+    logs' targets, docs/short_body_target.md); the config's targets and the other settings stay."""
+    chains = {"up": [1.3, 1.6], "down": [1.2, 0.4], "step": 0.1}
+    cfg = config(plain={"chains": chains}, scaled={"chains": chains, "target_scale": 0.8})
+    plain, scaled = condition(cfg, "plain"), condition(cfg, "scaled")
+    assert plain.target_scale == 1.0 and plain.chains["up"] == (1.3, 1.4, 1.5, 1.6)
+    assert scaled.chains == {"up": (1.04, 1.12, 1.2, 1.28),
+                             "down": (0.96, 0.88, 0.8, 0.72, 0.64, 0.56, 0.48, 0.4, 0.32)}
+    assert scaled.chain_settings(1, "up").targets == (1.04, 1.12, 1.2, 1.28)
+    assert scaled.gait_targets == plain.gait_targets and scaled.sigma0 == plain.sigma0
+
+
 def test_the_committed_body90_start_walks():
     """The issue's check: results/quick/body90/start.csv walks full noisy trials on a body scaled
     by 0.9 at 1.2 m/s for at least 4 of 5 noise seeds (the tests' own seeds)."""

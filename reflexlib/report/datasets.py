@@ -27,7 +27,8 @@ folder's record ``machines.json`` (:data:`MACHINES_JSON`), with its sources. A g
 unknown CPU counts in the wall and trials, not in the efficiency.
 
 Per chain target the walking fraction and speed median, beside the published chain's: the same
-condition, dataset number, direction and target in the published run's search logs
+condition, dataset number, direction and target (``published_target``: the chain target over the
+condition's ``target_scale``, docs/short_body_target.md) in the published run's search logs
 (:func:`published_by_target`, the config's ``published_logs``), or, without them, normal 1's
 (:data:`reflexlib.report.claims.PAPER_PER_TARGET`) for the normal condition; per dataset and machine the
 efficiency's terms (``by_machine``).
@@ -78,8 +79,8 @@ BY_MACHINE_COLUMNS = ["condition", "dataset", "cpu", "generations", "control_ste
 REPLACED_COLUMNS = ["condition", "dataset", "chain", "lost_chain", "replaced_by", "target", "generations",
                     "n_trials", "walking_fraction", "control_steps", "chain_seconds", "why"]
 BY_TARGET_COLUMNS = ["condition", "dataset", "chain", "target", "generations", "n_trials", "n_walking",
-                     "walking_fraction", "best_f_final", "speed_median", "published_walking_fraction",
-                     "published_speed_median"]
+                     "walking_fraction", "best_f_final", "speed_median", "published_target",
+                     "published_walking_fraction", "published_speed_median"]
 
 
 def physics_floor_efficiency(steps, c_step, wall, cores):
@@ -283,13 +284,15 @@ def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None
                 n_w = int(mine.sum()) if is_known and mine is not None else (0 if is_known else np.nan)
                 done_trials += n_c if is_known else 0
                 finished += is_known
-                pub_w, pub_v = _published(published, c, s, d, t)
+                pub_t = round(float(t) / cond.target_scale, 3)     # the logs' target
+                pub_w, pub_v = _published(published, c, s, d, pub_t)
                 by_target.append(dict(
                     condition=c, dataset=s, chain=d, target=t, generations=len(g), n_trials=n_t,
                     n_walking=n_w, walking_fraction=n_w / n_c if n_c else np.nan,
                     best_f_final=g["best_f"].iloc[-1],
                     speed_median=df.loc[mine, "speed"].median() if is_known and mine is not None else np.nan,
-                    published_walking_fraction=pub_w, published_speed_median=pub_v))
+                    published_target=pub_t, published_walking_fraction=pub_w,
+                    published_speed_median=pub_v))
             wall_eq = physics = wall_floor = steps_floor = 0.0
             for cpu, g in log.groupby(_cpu(log), sort=False):
                 sec_m = _sum(g, "seconds")

@@ -102,6 +102,9 @@ class Condition:
     start_search: dict | None = None
     #: chains that lost walking, each with the chain of another seed that stands in for it
     replaced: tuple = ()
+    #: ``chains`` are the config's targets times this (config ``target_scale``); the published
+    #: search logs file a chain target t under t / target_scale (docs/short_body_target.md)
+    target_scale: float = 1.0
 
     def chain_seed(self, dataset: int, direction: str) -> int:
         """The seed of the ``direction`` chain of dataset ``dataset``: the dataset's own seed, or
@@ -152,8 +155,9 @@ def start_of(start: str, body, delays: tuple, name: str, results: str) -> tuple:
 MAX_TARGETS = 100
 
 
-def _chains(name: str, ch: dict) -> dict:
-    """The up and down chains' targets of condition ``name`` (config ``chains: {up, down, step}``)."""
+def _chains(name: str, ch: dict, scale: float = 1.0) -> dict:
+    """The up and down chains' targets of condition ``name`` (config ``chains: {up, down, step}``),
+    each times ``scale`` (config ``target_scale``; rounded to 1e-6 m/s)."""
     out = {}
     for d in ("up", "down"):
         n = round(abs(ch[d][1] - ch[d][0]) / ch["step"]) + 1
@@ -164,6 +168,8 @@ def _chains(name: str, ch: dict) -> dict:
             out[d] = speed_targets(ch[d][0], ch[d][1], ch["step"])
         except ValueError as e:
             raise ValueError(f"conditions.{name}.chains.step: {e} of the {d} chain") from None
+        if scale != 1.0:
+            out[d] = tuple(round(t * scale, 6) for t in out[d])
     return out
 
 
@@ -260,7 +266,8 @@ def condition(config: dict, name: str) -> Condition:
     if not cot_range[0] < cot_range[1]:
         raise ValueError(f"conditions.{name}.cot_range must be [v_min, v_max] with v_min < v_max, "
                          f"got {list(cot_range)}")
-    chains = {"up": (), "down": ()} if given else _chains(name, c["chains"])
+    target_scale = float(c.get("target_scale", 1.0))
+    chains = {"up": (), "down": ()} if given else _chains(name, c["chains"], target_scale)
     degree = int(c["degree"])
     n_targets = len(chains["up"]) + len(chains["down"])
     if not given and degree + 1 > n_targets:
@@ -272,7 +279,8 @@ def condition(config: dict, name: str) -> Condition:
     replaced = () if given else replaced_chains(config.get("results", "results"), name, seeds)
     cond = Condition(
         name=name, setup=setup, seeds=seeds, replaced=replaced,
-        chains=chains, generations=int(c["generations"]), popsize=int(c["popsize"]), mu=int(c["mu"]),
+        chains=chains, target_scale=target_scale, generations=int(c["generations"]),
+        popsize=int(c["popsize"]), mu=int(c["mu"]),
         sigma0=float(c["sigma0"]), A=A, M=int(c["M"]), modulators=given,
         degree=degree, gait_targets=tuple(float(v) for v in c["gait_targets"]),
         cot_range=cot_range, max_miss=float(c["max_miss"]),

@@ -233,6 +233,14 @@ $defs:
           up: {type: array, items: {$ref: "#/$defs/speed"}, minItems: 2, maxItems: 2, default: [1.3, 2.0]}
           down: {type: array, items: {$ref: "#/$defs/speed"}, minItems: 2, maxItems: 2, default: [1.2, 0.4]}
           step: {type: number, exclusiveMinimum: 0, default: 0.1, description: "must divide each span; at most 100 targets per chain"}
+      target_scale:
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+        description: >
+          the chains search at target_scale × the targets of chains (the short body: 0.8, the
+          speeds its published search logs fit; docs/short_body_target.md); the published logs
+          are compared at the unscaled target
       generations: {type: integer, minimum: 1, default: 300}
       popsize: {type: integer, minimum: 3, default: 20, description: "CMA-ES λ (reflexlib.search.MIN_POPSIZE)"}
       mu: {type: integer, minimum: 1, default: 10}
