@@ -54,8 +54,10 @@ conditions:
     A: [1, 10, 100]
     substitution: false
 
-  other_cost:                  # Fig 18c: alpha_c = 2500, alpha_v = 5, alpha_t = 0
+  other_cost:                  # Fig 18c: the paper's alpha_c = 2500, alpha_v = 5, alpha_t = 0 ...
     setup: other_cost
+    cost: {alpha_c: 2500, alpha_v: 5, alpha_t: 1}   # ... but its published search kept the torso
+                               # term: its first walkers' f fit alpha_t = 1 (docs/known_differences.md)
     seeds: [1, 2]
     substitution: false
 
