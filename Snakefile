@@ -9,9 +9,9 @@
 #   snakemake --cores 2 --configfile profiles/smoke.yaml  minutes; what CI runs
 import sys
 
-from snakemake.utils import min_version, validate
+from snakemake.utils import min_version
 
-from reflexlib.study import check_config
+from reflexlib.study import validate_config
 
 min_version("9.0")
 
@@ -19,9 +19,9 @@ configfile: "config.yaml"
 
 
 # a misspelled key or a bad value: named in a few lines, with its place and the keys allowed
-# there (reflexlib.study.check_config); then Snakemake's validation fills in the defaults
-check_config(config, "workflow/schemas/config.schema.yaml", root=workflow.basedir)
-validate(config, "workflow/schemas/config.schema.yaml")
+# there (reflexlib.study.check_config); then Snakemake's validation against
+# workflow/schemas/config.schema.yaml fills in the defaults (reflexlib.study.validate_config)
+validate_config(config, root=workflow.basedir)
 # settings of the execution, not of the study: out of config (and so out of results/config.json,
 # which reflexlib.study.checkout compares), so that changing them reruns no job
 PROGRESS_INTERVAL = config.pop("progress_interval")    # the terminal's progress lines

@@ -34,30 +34,22 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from reflexlib.physics.trial import evaluate  # noqa: E402
 from reflexlib.search import ChainSettings, run_chain  # noqa: E402
 from reflexlib.search.dataset import read_dataset  # noqa: E402
-from reflexlib.study import condition  # noqa: E402
+from reflexlib.study import condition, load_config  # noqa: E402
 from reflexlib.study.paths import resolve  # noqa: E402
 
 CONDITION = "short_body"
 BLOCK = 5
 
 
-def config() -> dict:
-    from snakemake.utils import validate
-    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
-    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
-    return cfg
-
-
 def chain_settings(direction: str, seed: int, scale: float, generations: int) -> ChainSettings:
     """The workflow's short_body chain at its first target times ``scale``, ``generations`` long."""
-    S = condition(config(), CONDITION).chain_settings(seed, direction)
+    S = condition(load_config(root=ROOT), CONDITION).chain_settings(seed, direction)
     return dataclasses.replace(S, targets=(round(S.targets[0] * scale, 6),), generations=generations)
 
 
@@ -72,7 +64,7 @@ def rms_blocks(a, b) -> float:
 
 
 def published(direction: str, target: float) -> list:
-    logs = resolve(config()["published_logs"])
+    logs = resolve(load_config(root=ROOT)["published_logs"])
     gens = pd.read_csv(logs.parent / "search_generations.csv.gz")
     targets = pd.read_csv(logs)
     out = []

@@ -49,30 +49,22 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from reflexlib.study.paths import resolve  # noqa: E402
 from reflexlib.search import ChainSettings, run_chain  # noqa: E402
-from reflexlib.study import condition  # noqa: E402
+from reflexlib.study import condition, load_config  # noqa: E402
 
 CONDITION = "double_delay"
 WINDOWS = ((0, 25), (25, 50))
 BLOCK = 5
 
 
-def config() -> dict:
-    from snakemake.utils import validate
-    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
-    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
-    return cfg
-
-
 def chain_settings(direction: str, seed: int, sigma0: float, generations: int) -> ChainSettings:
     """The workflow's double_delay chain (config.yaml, validated) at its first target only, with
     ``generations`` generations and step size ``sigma0``; everything else as the study runs it."""
-    S = condition(config(), CONDITION).chain_settings(seed, direction)
+    S = condition(load_config(root=ROOT), CONDITION).chain_settings(seed, direction)
     return dataclasses.replace(S, targets=S.targets[:1], generations=generations, sigma0=sigma0)
 
 
@@ -99,7 +91,7 @@ def first_below_zero(best_so_far) -> int | None:
 
 def published_chains(direction: str, target: float, generations: int) -> list:
     """The published double_delay chains of ``direction`` at their first target ``target``."""
-    logs = resolve(config()["published_logs"])
+    logs = resolve(load_config(root=ROOT)["published_logs"])
     gens = pd.read_csv(logs.parent / "search_generations.csv.gz")
     targets = pd.read_csv(logs)
     out = []

@@ -32,22 +32,18 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from reflexlib.search import ask_in_bounds, carry_over, new_strategy, noise_seed, run_chain  # noqa: E402
 from reflexlib.search.sampler import _es_seed  # noqa: E402
-from reflexlib.study import condition  # noqa: E402
+from reflexlib.study import condition, load_config  # noqa: E402
 from reflexlib.physics.trial import evaluate  # noqa: E402
 
 
 def settings_of(chain: str):
-    from snakemake.utils import validate
-    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
-    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
     seed, direction = chain.removeprefix("seed").split("_")
-    return condition(cfg, "normal").chain_settings(int(seed), direction)
+    return condition(load_config(root=ROOT), "normal").chain_settings(int(seed), direction)
 
 
 def checkout(chain: str, commit: str, out: Path) -> None:

@@ -103,15 +103,14 @@ def test_the_source_hash_covers_the_compiled_code_and_the_physics():
 def _planning_code() -> str:
     """What a process that plans the workflow runs before its first job: the module-level imports
     of the Snakefile and of every rule file it includes, then the config's check and validation as
-    the Snakefile makes them."""
+    the Snakefile makes them (reflexlib.study.validate_config, which imports Snakemake's validate)."""
     files = [ROOT / "Snakefile", *sorted((ROOT / "workflow" / "rules").glob("*.smk"))]
     imports = [line for f in files for line in f.read_text().splitlines() if line.startswith(("import ", "from "))]
     assert any("reflexlib" in line for line in imports) and any("validate" in line for line in imports)
     return "\n".join(imports + [
         "import yaml",
         "config = yaml.safe_load(open('config.yaml'))",
-        "check_config(config, 'workflow/schemas/config.schema.yaml', root='.')",
-        "validate(config, 'workflow/schemas/config.schema.yaml')",
+        "validate_config(config, root='.')",
     ])
 
 

@@ -181,11 +181,26 @@ def test_config_errors_in_a_few_lines_each():
     assert value == ["conditions.normal.popsize: 2 is less than the minimum of 3"]
 
 
+def test_load_config_is_the_config_the_workflow_validates(tmp_path):
+    """reflexlib.study.load_config: config.yaml with the schema's defaults filled in, a top-level
+    key set as ``--config`` sets it, and a bad key named as the plan names it."""
+    import yaml
+    from reflexlib.study import load_config
+    cfg = load_config()
+    raw = yaml.safe_load((ROOT / "config.yaml").read_text())
+    assert cfg["conditions"].keys() == raw["conditions"].keys()
+    assert "start_search" not in raw and "start_search" in cfg                     # a default
+    assert "noise_start" not in raw["conditions"]["normal"] and "noise_start" in cfg["conditions"]["normal"]
+    assert load_config(results=str(tmp_path))["results"] == str(tmp_path)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("run: [normal]\nconditions:\n  normal:\n    sigam0: 0.2\n")
+    with pytest.raises(ValueError, match=r"unknown key conditions\.normal\.sigam0 \(did you mean sigma0\?\)"):
+        load_config(bad)
+
+
 def _validated(**conditions) -> dict:
-    from snakemake.utils import validate
-    cfg = {"results": "out", "run": list(conditions), "conditions": conditions}
-    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
-    return cfg
+    from reflexlib.study import validate_config
+    return validate_config({"results": "out", "run": list(conditions), "conditions": conditions})
 
 
 def test_substitution_takes_all_none_or_the_parameters_named():

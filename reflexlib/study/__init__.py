@@ -5,8 +5,8 @@ a run's manifest (:mod:`~reflexlib.study.provenance`) and a fresh clone's file d
 (``reflexlib.study.condition``)."""
 from .conditions import (CONFIG_SCHEMA, FAMILIES, PAPER_STARTS, REPLACED_JSON, Condition, ReplacedChain,
                          body_from_config, check_config, condition, config_errors, families, format_A,
-                         read_replaced, replaced_chains, start_of)
+                         load_config, read_replaced, replaced_chains, start_of, validate_config)
 
 __all__ = ["Condition", "ReplacedChain", "condition", "body_from_config", "families", "format_A",
-           "check_config", "config_errors", "CONFIG_SCHEMA",
+           "check_config", "config_errors", "CONFIG_SCHEMA", "load_config", "validate_config",
            "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "read_replaced", "replaced_chains", "start_of"]

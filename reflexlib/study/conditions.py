@@ -24,7 +24,7 @@ from ..search.start import StartSettings
 from ..physics.trial import STARTS, Setup
 
 __all__ = ["Condition", "ReplacedChain", "condition", "body_from_config", "families", "format_A",
-           "check_config", "config_errors", "CONFIG_SCHEMA",
+           "check_config", "config_errors", "CONFIG_SCHEMA", "load_config", "validate_config",
            "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "read_replaced", "replaced_chains", "start_of"]
 
 #: Gait families of one dataset: the A series (Fig 10), the 56 single substitutions (Figs 11–12),
@@ -376,3 +376,24 @@ def check_config(config: dict, schema_path=CONFIG_SCHEMA, root=None) -> None:
     if lines:
         raise ValueError("config (checked against " + str(schema_path) + "):\n  "
                          + "\n  ".join(lines))
+
+
+def validate_config(config: dict, root=None) -> dict:
+    """``config`` checked (:func:`check_config`) and validated against :data:`CONFIG_SCHEMA`
+    (relative to ``root``, default the repository's) with the schema's defaults filled in, in
+    place, as the Snakefile does it (Snakemake's ``validate``; docs/configuration.md); returns
+    it. Needs the ``workflow`` extra (Snakemake)."""
+    from snakemake.utils import validate
+    check_config(config, CONFIG_SCHEMA, root)
+    validate(config, str(resolve(CONFIG_SCHEMA, root)))
+    return config
+
+
+def load_config(path="config.yaml", root=None, **override) -> dict:
+    """The study's config as the workflow sees it: the YAML file ``path`` (relative to ``root``,
+    default the repository's), its top-level keys ``override`` set as ``snakemake --config``
+    would set them, checked and validated with the schema's defaults (:func:`validate_config`)."""
+    import yaml
+    config = yaml.safe_load(resolve(path, root).read_text())
+    config.update(override)
+    return validate_config(config, root)
