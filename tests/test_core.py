@@ -7,7 +7,8 @@ import pytest
 
 from reflexlib.physics import controller as C
 from reflexlib.physics import params as P
-from reflexlib.physics.energy import f_a, f_m, g_length, metabolic_rate, muscle_masses
+from reflexlib.physics.energy import (MuscleConstants, MuscleSensors, f_a, f_m, g_length, metabolic_rate,
+                                      muscle_masses)
 from reflexlib.physics.model import BODIES, Body, build_model, mjcf
 from reflexlib.physics.sim import pelvis_low, stopped
 from reflexlib.physics.trial import Noise, Setup, TrialTerms, evaluate, run_trial, walker_for
@@ -134,7 +135,7 @@ def test_stance_law(si, knee_clause):
     # the VAS knee clause: θ_k[m] above or below phi_k_off
     h[(head - dm) % 5, o + C.OTK] = q["phi_k_off"] + (0.05 if knee_clause else -0.05)
     out = np.zeros(8)
-    C.stance_law(p, h, head, o, si, dl, dm, ds, out)
+    C.stance_law(p, h, head, o, si, C.Delays(dl, dm, ds), out)
     F = lambda m, k: _x(h, head, k, o + C.OF + m)  # noqa: E731
     l_TA = _x(h, head, dl, o + C.OL + C.TA)
     th_k = _x(h, head, dm, o + C.OTK)
@@ -165,7 +166,7 @@ def test_swing_law(sp):
     q = dict(zip(P.NAMES, p))
     dl, dm, ds, tar = 4, 2, 1, 0.7
     out = np.zeros(8)
-    C.swing_law(p, h, head, o, sp, tar, dl, dm, ds, out)
+    C.swing_law(p, h, head, o, sp, tar, C.Delays(dl, dm, ds), out)
     F = lambda m, k: _x(h, head, k, o + C.OF + m)  # noqa: E731
     L = lambda m, k: _x(h, head, k, o + C.OL + m)  # noqa: E731
     th_t = _x(h, head, ds, C.OTT)
@@ -281,7 +282,7 @@ def test_metabolic_rate_by_hand():
     length = l0 * rng.uniform(0.6, 1.4, 16)
     vel = rng.normal(0, 0.3, 16)
     rates = np.zeros(16)
-    got = metabolic_rate(u, force, length, vel, fmax, l0, mass, lam, 80.0, rates)
+    got = metabolic_rate(u, MuscleSensors(force, length, vel), MuscleConstants(fmax, l0, mass, lam), 80.0, rates)
     A = sum(mass[i] * (40 * lam[i] * math.sin(math.pi * u[i] / 2)
                        + 133 * (1 - lam[i]) * (1 - math.cos(math.pi * u[i] / 2))) for i in range(16))
     a = np.abs(force) / fmax

@@ -125,12 +125,13 @@ def _pos(x):
 
 
 @njit(cache=True)
-def stance_law(p, hist, head, o, si, dl, dm, ds, out):
+def stance_law(p, hist, head, o, si, delays, out):
     """Stance stimulation of one leg (docs/controller.md "Stance law").
 
     ``o`` is the offset of the leg's block in the observation, ``si`` its swing-initiation flag,
-    ``out`` the leg's 8 stimulations in muscle order.
+    ``delays`` the controller's (:class:`Delays`), ``out`` the leg's 8 stimulations in muscle order.
     """
+    dl, dm, ds = delays
     F_SOL = _x(hist, head, dl, o + OF + SOL)
     F_GAS = _x(hist, head, dl, o + OF + GAS)
     l_TA = _x(hist, head, dl, o + OL + TA)
@@ -157,13 +158,14 @@ def stance_law(p, hist, head, o, si, dl, dm, ds, out):
 
 
 @njit(cache=True)
-def swing_law(p, hist, head, o, sp, theta_tar, dl, dm, ds, out):
+def swing_law(p, hist, head, o, sp, theta_tar, delays, out):
     """Swing stimulation of one leg (docs/controller.md "Swing law").
 
-    ``sp`` is the leg's stance-preparation flag and ``theta_tar`` the SIMBICON target hip angle.
-    The two HFL length terms are the paper's reflex circuits 1 (G_HFL, l_off_HFL) and 2
-    (G_HAMHFL, l_off_HAM).
+    ``o``, ``delays`` and ``out`` as in :func:`stance_law`; ``sp`` is the leg's
+    stance-preparation flag and ``theta_tar`` the SIMBICON target hip angle. The two HFL length
+    terms are the paper's reflex circuits 1 (G_HFL, l_off_HFL) and 2 (G_HAMHFL, l_off_HAM).
     """
+    dl, dm, ds = delays
     l_TA = _x(hist, head, dl, o + OL + TA)
     F_HAM = _x(hist, head, ds, o + OF + HAM)
     F_GLU = _x(hist, head, ds, o + OF + GLU)
@@ -221,20 +223,19 @@ def stimulation(p, hist, head, phases, delays, u):
     leg, unclipped. Returns nothing.
     """
     touch, si, sp, sp_prev, theta_tar = phases
-    dl, dm, ds = delays
     obs = hist[head]
     flags(p, obs, touch, si, sp)
     for j in range(2):
         if sp[j] and not sp_prev[j]:
-            theta_tar[0] = simbicon_target(p, hist, head, dl)
+            theta_tar[0] = simbicon_target(p, hist, head, delays.long)
         sp_prev[j] = sp[j]
     for j in range(2):
         o = j * LEG
         out = u[j * NMUS:(j + 1) * NMUS]
         if touch[j]:
-            stance_law(p, hist, head, o, si[j], dl, dm, ds, out)
+            stance_law(p, hist, head, o, si[j], delays, out)
         else:
-            swing_law(p, hist, head, o, sp[j], theta_tar[0], dl, dm, ds, out)
+            swing_law(p, hist, head, o, sp[j], theta_tar[0], delays, out)
 
 
 @njit(cache=True)

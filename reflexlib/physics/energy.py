@@ -6,13 +6,15 @@ E += (A + M + W + B) · 0.005 s.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 from .muscles import LAMBDA, RADIUS
 
-__all__ = ["RADIUS", "LAMBDA", "DENSITY", "muscle_masses", "metabolic_rate", "cost_of_transport", "cot",
-           "f_a", "f_m", "g_length"]
+__all__ = ["RADIUS", "LAMBDA", "DENSITY", "MuscleConstants", "MuscleSensors", "muscle_masses",
+           "metabolic_rate", "cost_of_transport", "cot", "f_a", "f_m", "g_length"]
 
 # Muscle radii r_i (m) and type I fibre fractions λ_i, one leg in actuator order: columns of the
 # muscle table (reflexlib.physics.muscles).
@@ -21,6 +23,27 @@ DENSITY = 1016.0
 BASAL = 1.51          # W/kg
 WORK_FACTOR = 1.25    # shortening work multiplier
 GRAVITY = 9.8         # m/s², used by the CoT (not MuJoCo's 9.81)
+
+
+class MuscleConstants(NamedTuple):
+    """The muscles' constants the energy model reads, per actuator (both legs, actuator order):
+    F_max (N), the rest length l0 (m), the mass m_i = π r_i² l0_i ρ (kg, :func:`muscle_masses`)
+    and the type I fibre fraction λ_i (docs/objective.md)."""
+
+    f_max: np.ndarray
+    l0: np.ndarray
+    mass: np.ndarray
+    lam: np.ndarray
+
+
+class MuscleSensors(NamedTuple):
+    """What the sensors read per actuator (both legs, actuator order): the actuator force F_i
+    (N, MuJoCo's sign: its absolute value is used), the tendon length l_i (m) and its velocity
+    v_i (m/s); in a walker, views of ``MjData.sensordata`` (docs/objective.md)."""
+
+    force: np.ndarray
+    length: np.ndarray
+    velocity: np.ndarray
 
 
 def muscle_masses(l0) -> np.ndarray:
@@ -54,15 +77,17 @@ def g_length(x):
 
 
 @njit(cache=True)
-def metabolic_rate(u, force, length, velocity, fmax, l0, mass, lam, body_mass, rates):
-    """Whole-body metabolic rate A + M + W + B (W) of the 16 muscles.
+def metabolic_rate(u, sensors, muscles, body_mass, rates):
+    """Whole-body metabolic rate A + M + W + B (W) of the 16 muscles (docs/objective.md).
 
-    ``u`` stimulation after noise and clip; ``force`` actuator force (N, its absolute value is
-    used); ``length`` and ``velocity`` tendon length and velocity; ``fmax``, ``l0``, ``mass`` and
-    ``lam`` per muscle; ``body_mass`` M_body (kg). Each muscle's share (A_i + M_i + W_i, without
-    the basal rate) is written to ``rates``: since F_i ≥ 0, W = 1.25 |Σ F_i min(v_i, 0)| is the sum
-    of W_i = 1.25 F_i |min(v_i, 0)|.
+    ``u`` stimulation after noise and clip; ``sensors`` the actuator forces, tendon lengths and
+    velocities (:class:`MuscleSensors`); ``muscles`` F_max, l0, mass and λ per muscle
+    (:class:`MuscleConstants`); ``body_mass`` M_body (kg). Each muscle's share (A_i + M_i + W_i,
+    without the basal rate) is written to ``rates``: since F_i ≥ 0, W = 1.25 |Σ F_i min(v_i, 0)|
+    is the sum of W_i = 1.25 F_i |min(v_i, 0)|.
     """
+    force, length, velocity = sensors
+    fmax, l0, mass, lam = muscles
     total = 0.0
     for i in range(u.shape[0]):
         f = abs(force[i])

@@ -16,7 +16,10 @@ muscles' constants, the observation history and the controller's state, each a n
 (``sim.qpos``, ``sim.ids.qpos_rootx``, ``sim.phases.touch``, ``sim.delays.long``), in the spirit
 of dm_control's ``physics.named.data``. The controller's own state and delays are named tuples of
 :mod:`reflexlib.physics.controller` (:class:`~reflexlib.physics.controller.Phases`,
-:class:`~reflexlib.physics.controller.Delays`), passed to its ``stimulation`` as they are.
+:class:`~reflexlib.physics.controller.Delays`), passed to its ``stimulation`` as they are; the
+energy model's are of :mod:`reflexlib.physics.energy` (the sensors' views
+:class:`~reflexlib.physics.energy.MuscleSensors`, the muscles' constants
+:class:`~reflexlib.physics.energy.MuscleConstants`), passed to its ``metabolic_rate``.
 """
 from __future__ import annotations
 
@@ -33,7 +36,7 @@ from typing import NamedTuple
 
 from . import controller as C
 from . import trace as TR
-from .energy import metabolic_rate, muscle_masses
+from .energy import MuscleConstants, MuscleSensors, metabolic_rate, muscle_masses
 from .model import (FOOT_DIM, HIP, KNEE, LEG_JOINTS, N_FALL, N_SENSOR, SENSOR_FALL, SENSOR_FOOT,
                     SENSOR_FORCE, SENSOR_LENGTH, SENSOR_VELOCITY, BODIES, Body, Ids, build_model,
                     initial_state)
@@ -103,10 +106,8 @@ class Sim(NamedTuple):
     ctrl: np.ndarray
     warning: np.ndarray         # MjData.warning.number: warning counters
     ids: Ids                    # MjModel indices by name
-    f_max: np.ndarray           # per actuator (both legs): F_max, l0, muscle mass, λ
-    l0: np.ndarray
-    muscle_mass: np.ndarray
-    lam: np.ndarray
+    muscle_sensors: MuscleSensors  # views of sensordata: actuator force, tendon length, velocity
+    muscles: MuscleConstants    # per actuator (both legs): F_max, l0, muscle mass, λ
     hist: np.ndarray            # (max delay + 1, NOBS) ring of observations
     head: np.ndarray            # (1,) the newest row of hist
     phases: C.Phases            # the controller's state: touch, SI, SP, previous SP, SIMBICON's target
@@ -134,7 +135,7 @@ def observe(sim, row):
         o = j * C.LEG
         for i in range(C.NMUS):
             k = j * C.NMUS + i
-            obs[o + C.OF + i] = abs(sens[SENSOR_FORCE + k]) / sim.f_max[k]
+            obs[o + C.OF + i] = abs(sens[SENSOR_FORCE + k]) / sim.muscles.f_max[k]
             obs[o + C.OL + i] = sens[SENSOR_LENGTH + k]
         obs[o + C.OTH] = qpos[ids.qpos_leg[j, HIP]]
         obs[o + C.ODH] = qvel[ids.dof_leg[j, HIP]]
@@ -236,11 +237,7 @@ def record_vx(ring, window_sum, j, vx):
 @njit(cache=True)
 def energy_rate(sim):
     """Metabolic rate of the step just taken (docs/objective.md), per muscle left in ``rates``."""
-    sens = sim.sensordata
-    return metabolic_rate(sim.u, sens[SENSOR_FORCE:SENSOR_FORCE + N_MUSCLES],
-                          sens[SENSOR_LENGTH:SENSOR_LENGTH + N_MUSCLES],
-                          sens[SENSOR_VELOCITY:SENSOR_VELOCITY + N_MUSCLES], sim.f_max, sim.l0,
-                          sim.muscle_mass, sim.lam, sim.body_mass, sim.rates)
+    return metabolic_rate(sim.u, sim.muscle_sensors, sim.muscles, sim.body_mass, sim.rates)
 
 
 @njit(cache=True)
@@ -264,7 +261,7 @@ def write_trace(sim, out, time, target, rate):
         out[TR.STANCE + j] = sim.phases.touch[j]
     for i in range(N_MUSCLES):
         out[TR.STIMULATION + i] = sim.u[i]
-        out[TR.FORCE + i] = abs(sens[SENSOR_FORCE + i]) / sim.f_max[i]
+        out[TR.FORCE + i] = abs(sens[SENSOR_FORCE + i]) / sim.muscles.f_max[i]
         out[TR.POWER + i] = sim.rates[i]
     out[TR.POWER_TOTAL] = rate
 
@@ -299,8 +296,11 @@ class Walker:
         self.sim = Sim(
             model=m._address, data=d._address, qpos=d.qpos, qvel=d.qvel, site_xpos=d.site_xpos,
             sensordata=d.sensordata, ctrl=d.ctrl, warning=d.warning.number, ids=self.ids,
-            f_max=np.tile(F_MAX, N_LEGS), l0=l0, muscle_mass=muscle_masses(l0),
-            lam=np.tile(LAMBDA, N_LEGS), hist=np.zeros((H, C.NOBS)), head=ints(1),
+            muscle_sensors=MuscleSensors(*(d.sensordata[k:k + N_MUSCLES] for k in
+                                           (SENSOR_FORCE, SENSOR_LENGTH, SENSOR_VELOCITY))),
+            muscles=MuscleConstants(f_max=np.tile(F_MAX, N_LEGS), l0=l0, mass=muscle_masses(l0),
+                                    lam=np.tile(LAMBDA, N_LEGS)),
+            hist=np.zeros((H, C.NOBS)), head=ints(1),
             phases=C.Phases(touch=ints(N_LEGS), si=ints(N_LEGS), sp=ints(N_LEGS),
                             sp_prev=ints(N_LEGS), theta_tar=np.zeros(1)),
             d_last=np.zeros(1), warnings=ints(1), u=np.zeros(N_MUSCLES),
