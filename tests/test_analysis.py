@@ -669,6 +669,26 @@ def test_a_chain_is_replaced_once_by_a_seed_of_its_own(tmp_path):
         replaced_chains(tmp_path, "normal", (1, 2))
 
 
+def test_a_condition_takes_its_replaced_chains_as_data(tmp_path):
+    """reflexlib.study.condition with the record read by its caller (as workflow/rules/common.smk
+    does) is the condition that reads it from the config's results folder; the records passed
+    are checked as the file's are, naming the record; none passed, none replaced."""
+    import json
+    from reflexlib.study import ReplacedChain, condition, read_replaced, replaced_path, validate_config
+    cfg = validate_config({"results": str(tmp_path), "run": ["normal"], "conditions": {"normal": {"seeds": [1, 2]}}})
+    path = replaced_path(cfg["results"], "normal")
+    path.parent.mkdir(parents=True)
+    path.write_text(json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 4, "why": "x"}]}))
+    read = condition(cfg, "normal")
+    assert read.replaced == (ReplacedChain(1, "down", 4, "x"),) and read.chain_folders(1)["down"] == "seed4_down"
+    assert condition(cfg, "normal", replaced=read_replaced(path), record=path) == read
+    assert condition(cfg, "normal", replaced=()).replaced == ()
+    with pytest.raises(ValueError, match=f"^{path}: seed1_down -> seed 2: seed 2 is already"):
+        condition(cfg, "normal", replaced=[ReplacedChain(1, "down", 2, "x")], record=path)
+    with pytest.raises(ValueError, match="^conditions.normal: replaced chains: seed3_up -> seed 4: dataset 3"):
+        condition(cfg, "normal", replaced=[ReplacedChain(3, "up", 4, "x")])
+
+
 def _tracking_trace(lag=0.3, amp=0.2, period=1.0, dt=0.005, T=40.0):
     """A walker whose v_x trails a ramped target by ``lag`` s, with a within-stride oscillation of
     ``period`` s (strides: stance_r on for the first 60% of each period)."""

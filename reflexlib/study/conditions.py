@@ -25,7 +25,8 @@ from ..physics.trial import STARTS, Setup
 
 __all__ = ["Condition", "ReplacedChain", "condition", "body_from_config", "families", "format_A",
            "check_config", "config_errors", "CONFIG_SCHEMA", "load_config", "validate_config",
-           "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "read_replaced", "replaced_chains", "start_of"]
+           "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "check_replaced", "read_replaced", "replaced_chains",
+           "replaced_path", "start_of"]
 
 #: Gait families of one dataset: the A series (Fig 10), the 56 single substitutions (Figs 11–12),
 #: the circuits (Fig 14).
@@ -182,29 +183,42 @@ def read_replaced(path) -> tuple:
                          f"holds {{\"replaced\": [{{dataset, chain, seed, why}}, ...]}}") from None
 
 
-def replaced_chains(results, name: str, seeds: tuple) -> tuple:
-    """The :class:`ReplacedChain` entries of condition ``name``: the record
-    ``<results>/<name>/chains/replaced.json`` (:data:`REPLACED_JSON`; README, "A chain can lose
-    walking") where there is one, checked: each replaces a chain of one of ``seeds``' datasets,
-    once, by a seed that is none of the datasets' and no other replacement's. The record is a fact
-    of those results, not a setting: another results folder, or a new condition, has none."""
-    path = resolve(results) / name / "chains" / REPLACED_JSON
-    out = read_replaced(path)
+def replaced_path(results, name: str) -> Path:
+    """Where condition ``name`` keeps its record of replaced chains: ``<results>/<name>/chains/``
+    :data:`REPLACED_JSON` (``results`` relative to the repository root)."""
+    return resolve(results) / name / "chains" / REPLACED_JSON
+
+
+def check_replaced(records, seeds: tuple, where: str = "replaced") -> tuple:
+    """``records`` (:class:`ReplacedChain` entries, as :func:`read_replaced` gives them) as a
+    tuple, checked against a condition's ``seeds``: each replaces a chain of one of the
+    datasets, once, by a seed that is none of the datasets' and no other replacement's; a record
+    that is not raises ValueError starting with ``where`` (the record's file, or its place)."""
+    out = tuple(records)
     used, seen = set(seeds), set()
     for r in out:
-        where = f"{path}: {r.lost} -> seed {r.seed}"
+        at = f"{where}: {r.lost} -> seed {r.seed}"
         if r.chain not in ("up", "down"):
-            raise ValueError(f"{where}: chain must be up or down, got {r.chain!r}")
+            raise ValueError(f"{at}: chain must be up or down, got {r.chain!r}")
         if r.dataset not in seeds:
-            raise ValueError(f"{where}: dataset {r.dataset} is not one of the seeds {list(seeds)}")
+            raise ValueError(f"{at}: dataset {r.dataset} is not one of the seeds {list(seeds)}")
         if (r.dataset, r.chain) in seen:
-            raise ValueError(f"{where}: {r.lost} is replaced twice")
+            raise ValueError(f"{at}: {r.lost} is replaced twice")
         if r.seed in used:
-            raise ValueError(f"{where}: seed {r.seed} is already a dataset's or another "
+            raise ValueError(f"{at}: seed {r.seed} is already a dataset's or another "
                              f"replacement's; a replacement needs a seed of its own")
         used.add(r.seed)
         seen.add((r.dataset, r.chain))
     return out
+
+
+def replaced_chains(results, name: str, seeds: tuple) -> tuple:
+    """The :class:`ReplacedChain` entries of condition ``name``: the record
+    :func:`replaced_path` (README, "A chain can lose walking") where there is one, checked
+    (:func:`check_replaced`). The record is a fact of those results, not a setting: another
+    results folder, or a new condition, has none."""
+    path = replaced_path(results, name)
+    return check_replaced(read_replaced(path), seeds, where=str(path))
 
 
 def _substitution(name: str, spec) -> tuple:
@@ -227,8 +241,15 @@ def _substitution(name: str, spec) -> tuple:
     return tuple(sorted(names, key=P.INDEX.get))
 
 
-def condition(config: dict, name: str) -> Condition:
-    """The condition ``name`` of a (validated) config."""
+def condition(config: dict, name: str, replaced=None, record=None) -> Condition:
+    """The condition ``name`` of a (validated) config, with ``replaced``, its chains that lost
+    walking (:class:`ReplacedChain` entries, e.g. :func:`read_replaced` of its
+    :func:`replaced_path`, read by the caller: the workflow reads each condition's once,
+    workflow/rules/common.smk), checked against its seeds (:func:`check_replaced`; ``record``,
+    the file they were read from, is named by its messages). A condition with given modulators
+    has none. ``replaced=None`` reads the record of the config's ``results`` folder here
+    (:func:`replaced_chains`), as the notebooks and the workflow's scripts do; everything else
+    comes from ``config`` alone (README, "A chain can lose walking")."""
     conds = config["conditions"]
     if name not in conds:
         raise ValueError(f"unknown condition {name!r}; the config has {sorted(conds)}")
@@ -269,7 +290,12 @@ def condition(config: dict, name: str) -> Condition:
                          f"degree-{degree} modulator needs at least {degree + 1} target speeds, "
                          f"the chains have {n_targets}")
     seeds = (1,) if given else tuple(int(s) for s in c["seeds"])
-    replaced = () if given else replaced_chains(config.get("results", "results"), name, seeds)
+    if given:
+        replaced = ()
+    elif replaced is None:
+        replaced = replaced_chains(config.get("results", "results"), name, seeds)
+    else:
+        replaced = check_replaced(replaced, seeds, where=str(record or f"conditions.{name}: replaced chains"))
     cond = Condition(
         name=name, setup=setup, seeds=seeds, replaced=replaced,
         chains=chains, generations=int(c["generations"]), popsize=int(c["popsize"]), mu=int(c["mu"]),

@@ -6,7 +6,7 @@ import shlex
 
 from reflexlib.modulator.figure_runs import run_names
 from reflexlib.physics import params as reflexlib_params
-from reflexlib.study import FAMILIES, condition, format_A
+from reflexlib.study import FAMILIES, condition, format_A, read_replaced, replaced_path
 
 R = config["results"]
 PY = sys.executable                      # papermill and scripts run in snakemake's own Python
@@ -25,10 +25,14 @@ if config["figure_condition"] not in RUN:
                      f"conditions run: {RUN}")
 FIG = config["figure_condition"]
 # Every check of a condition's values beyond the schema's is the library's (reflexlib.study.condition).
+# Its chains that lost walking are a fact of the results, not of the config: their record
+# <results>/<condition>/chains/replaced.json is read here, once, and passed in.
 COND = {}
 for _name in RUN:
     try:
-        COND[_name] = condition(config, _name)
+        _record = None if config["conditions"][_name].get("modulators") else replaced_path(R, _name)
+        COND[_name] = condition(config, _name, replaced=read_replaced(_record) if _record else (),
+                                record=_record)
     except ValueError as _e:
         raise ValueError(f"config: {_e}") from None
 #: the conditions that search for their datasets (the others come with given modulators)
