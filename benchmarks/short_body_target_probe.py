@@ -48,9 +48,12 @@ BLOCK = 5
 
 
 def chain_settings(direction: str, seed: int, scale: float, generations: int) -> ChainSettings:
-    """The workflow's short_body chain at its first target times ``scale``, ``generations`` long."""
-    S = condition(load_config(root=ROOT), CONDITION).chain_settings(seed, direction)
-    return dataclasses.replace(S, targets=(round(S.targets[0] * scale, 6),), generations=generations)
+    """The workflow's short_body chain at its first logged target (the chain's own over the
+    condition's ``target_scale``) times ``scale``, ``generations`` long."""
+    cond = condition(load_config(root=ROOT), CONDITION)
+    S = cond.chain_settings(seed, direction)
+    logged = S.targets[0] / cond.target_scale
+    return dataclasses.replace(S, targets=(round(logged * scale, 6),), generations=generations)
 
 
 def blocks(x, n: int = BLOCK) -> np.ndarray:
