@@ -236,11 +236,12 @@ $defs:
       target_scale:
         type: number
         exclusiveMinimum: 0
-        default: 1.0
         description: >
-          the chains search at target_scale × the targets of chains (the short body: 0.8, the
-          speeds its published search logs fit; docs/short_body_target.md); the published logs
-          are compared at the unscaled target
+          the chains search at target_scale × the targets of chains (absent: 1; the short body:
+          0.8, the speeds its published search logs fit; docs/short_body_target.md); the published
+          logs are compared at the unscaled target. No default is filled in, so that a condition
+          without it validates to the same config as before the key existed (a committed run's
+          config.json, reflexlib.study.checkout)
       generations: {type: integer, minimum: 1, default: 300}
       popsize: {type: integer, minimum: 3, default: 20, description: "CMA-ES λ (reflexlib.search.MIN_POPSIZE)"}
       mu: {type: integer, minimum: 1, default: 10}
