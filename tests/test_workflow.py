@@ -488,14 +488,12 @@ conditions:
 """
 
 
-@pytest.mark.workflow
-def test_a_fresh_clone_of_a_committed_study_plans_no_chain_job(tmp_path):
-    """The paper-scale study's way, in small: the default run (results: results) makes its chains
-    with --config workers=1 and its config snapshot, and commits them. A fresh clone's dry run then
-    plans the rest of the study but no chain (nor config snapshot), with any number of workers (not
-    a setting of the study). A chain setting changed in config is seen there too, though a clone
-    has no Snakemake records of params: the plan stops, naming it (the chain's settings.json)."""
-    made = git_clone(ROOT, tmp_path / "made")
+@pytest.fixture(scope="module")
+def tiny_study(tmp_path_factory) -> Path:
+    """The paper-scale study's way, in small, made once for this module: a clone of the checkout
+    whose default run (results: results) is the tiny study's chains, made with --config
+    workers=1, and its config snapshot, committed (tiny.yaml beside them)."""
+    made = git_clone(ROOT, tmp_path_factory.mktemp("tiny_study") / "made")
     git = ["git", "-c", "user.name=test", "-c", "user.email=test@example.org"]
     # the default run (the paper-scale study's chains and its normal analysis) is committed under
     # results/: this study replaces it (the other runs beside it, results/published and
@@ -514,21 +512,64 @@ def test_a_fresh_clone_of_a_committed_study_plans_no_chain_job(tmp_path):
     assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
     subprocess.run(git + ["add", "tiny.yaml", "results"], cwd=made, check=True)
     subprocess.run(git + ["commit", "-q", "-m", "the tiny study's chains"], cwd=made, check=True)
-    repo = git_clone(made, tmp_path / "fresh")
+    return made
 
-    def dry_run(*args):
-        return subprocess.run(SNAKEMAKE + ["-n", "--cores", "2", "--configfile", "tiny.yaml", *args],
-                              cwd=repo, capture_output=True, text=True, timeout=600)
 
+def tiny_dry_run(repo: Path, *args) -> subprocess.CompletedProcess:
+    """A dry run of the tiny study (tiny.yaml) on 2 cores in ``repo``."""
+    return subprocess.run(SNAKEMAKE + ["-n", "--cores", "2", "--configfile", "tiny.yaml", *args],
+                          cwd=repo, capture_output=True, text=True, timeout=600)
+
+
+def changed_chain_settings_stop(r: subprocess.CompletedProcess, key: str):
+    """The plan stopped, naming each of the tiny study's chains (its settings.json) and ``key``."""
+    out = r.stdout + r.stderr
+    assert r.returncode != 0, out[-3000:]
+    for d in ("up", "down"):
+        assert (f"results/normal/chains/seed1_{d}/settings.json records other settings than config "
+                f"gives this chain (differing: {key})") in out, out[-3000:]
+
+
+@pytest.mark.workflow
+def test_a_fresh_clone_of_a_committed_study_plans_no_chain_job(tiny_study, tmp_path):
+    """A fresh clone of the committed tiny study's dry run plans the rest of the study but no
+    chain (nor config snapshot), with any number of workers (not a setting of the study). A chain
+    setting changed in config is seen there too, though a clone has no Snakemake records of
+    params: the plan stops, naming it (the chain's settings.json)."""
+    repo = git_clone(tiny_study, tmp_path / "fresh")
     for workers in ([], ["--config", "workers=1"]):
-        r = dry_run(*workers)
+        r = tiny_dry_run(repo, *workers)
         assert r.returncode == 0, r.stderr[-3000:]
         counts = job_counts(r.stdout)
         assert counts.get("modulator") and counts.get("nb_dataset") == 1 and "dataset" not in counts, counts
         assert "chain" not in counts and "config_snapshot" not in counts, (workers, counts)
     study = repo / "tiny.yaml"
     study.write_text(study.read_text().replace("generations: 2", "generations: 3"))
-    r = dry_run()
-    assert r.returncode != 0
-    assert ("results/normal/chains/seed1_up/settings.json records other settings than config gives "
-            "this chain (differing: generations)") in r.stdout + r.stderr
+    changed_chain_settings_stop(tiny_dry_run(repo), "generations")
+
+
+def plan_outputs(out: str) -> list:
+    """Every output of every job a dry run plans (its "output:" lines)."""
+    return [f for line in out.splitlines() if line.strip().startswith("output: ")
+            for f in line.split("output: ", 1)[1].split(", ")]
+
+
+@pytest.mark.workflow
+def test_a_changed_chain_setting_stops_the_plan_whatever_exists_downstream(tiny_study, tmp_path):
+    """A chain's settings changed in config stop the full plan also where everything after the
+    chains exists (the modulators and notebooks that read them, a finished study's), not only
+    the plan of the chain itself: Snakemake drops the error of a job's input function where a
+    file downstream of it exists (snakemake.dag.DAG.update_), so the check is the Snakefile's
+    (chain_recorded_settings). A plan is made of which files exist, not of what they hold: each
+    product planned is made here as an empty file."""
+    repo = git_clone(tiny_study, tmp_path / "fresh")
+    r = tiny_dry_run(repo)
+    assert r.returncode == 0, r.stderr[-3000:]
+    made = [repo / f for f in plan_outputs(r.stdout)]
+    assert any(f.match("modulators/*.csv") for f in made) and any(f.name == "01_dataset.ipynb" for f in made)
+    for f in made:
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.touch()
+    study = repo / "tiny.yaml"
+    study.write_text(study.read_text().replace("    degree: 1\n", "    degree: 1\n    cost: {alpha_t: 2}\n"))
+    changed_chain_settings_stop(tiny_dry_run(repo), "setup")

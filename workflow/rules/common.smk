@@ -2,6 +2,7 @@
 import glob
 import json
 import os
+import re
 import shlex
 
 from reflexlib.modulator.figure_runs import run_names
@@ -110,28 +111,41 @@ def chain_identity(cond, seed, direction):
 CHAIN = f"{R}/{{cond}}/chains/seed{{seed}}_{{direction}}"
 
 
-def chain_recorded_settings(w):
-    """No input: checks that a chain folder (docs/protocol.md §1) either is new or records (in its
-    settings.json, written by the chain and committed with it) the settings config gives it,
-    else stops the plan naming what differs. Snakemake sees a change of params only in its
-    records, which a fresh clone has none of, and a finished chain has no input a change could
-    date: the chain would stand, and its dataset be merged under settings it was not run with.
-    Where Snakemake has records the chain would be planned and then refuse to resume
-    (reflexlib.search.load_checkpoint, with the same advice); the plan stops before any job in
-    both cases."""
-    folder = CHAIN.format(**w)
-    recorded = os.path.join(folder, "settings.json")
-    if os.path.exists(recorded):
-        with open(recorded) as f:
-            old = json.load(f)
-        new = json.loads(chain_identity(w.cond, w.seed, w.direction))
-        # a start file's values are not in config's identity (the file is the chain's input)
-        diff = sorted(k for k, v in new.items() if old.get(k) != v)
-        if diff:
-            raise ValueError(f"{recorded} records other settings than config gives this chain "
-                             f"(differing: {', '.join(diff)}): change them back, use another "
-                             f"results directory, or delete {folder} to run the chain again")
-    return []
+def chain_recorded_settings():
+    """Checks, while the Snakefile is read, that every chain folder of the conditions run
+    (<condition>/chains/seed<S>_<direction>, docs/protocol.md §1) that has a settings.json
+    (written by the chain when it starts, committed with it) records the settings config gives
+    that chain; else stops the plan before any job, naming each chain that differs and its keys.
+    Snakemake sees a change of params only in its records, which a fresh clone has none of, and
+    a finished chain has no input a change could date: the chain would stand, and its dataset be
+    merged under settings it was not run with. Nor can the check be the chain job's, an input
+    function of the chain rule, as it was: Snakemake drops the error of a job's input function
+    wherever a file downstream of that job exists (a modulator, a notebook), takes that file as
+    made by no job and leaves the chain and every job between out of the plan
+    (snakemake.dag.DAG.update_, "No producers found, but file ... is present on disk"), so a
+    study with its modulators made planned on without a word. Records outside chains/ (a
+    condition's superseded/ folder) are not read."""
+    differ = []
+    for cond in RUN:
+        chains = glob.escape(f"{R}/{cond}/chains")
+        for recorded in sorted(glob.glob(f"{chains}/seed*_*/settings.json")):
+            name = re.fullmatch(r"seed(\d+)_(up|down)", os.path.basename(os.path.dirname(recorded)))
+            if name is None:            # not a folder rule chain writes
+                continue
+            with open(recorded) as f:
+                old = json.load(f)
+            new = json.loads(chain_identity(cond, *name.groups()))
+            # a start file's values are not in config's identity (the file is the chain's input)
+            diff = sorted(k for k, v in new.items() if old.get(k) != v)
+            if diff:
+                differ.append(f"{recorded} records other settings than config gives this chain "
+                              f"(differing: {', '.join(diff)})")
+    if differ:
+        raise ValueError("\n".join(differ) + "\nchange them back, use another results directory, "
+                         "or delete a chain's folder to run that chain again")
+
+
+chain_recorded_settings()
 
 
 def start_input(cond):

@@ -6,8 +6,6 @@
 rule chain:
     input:
         start=lambda w: start_input(w.cond),
-        # none: a chain folder made with other settings than config's stops the plan
-        recorded=chain_recorded_settings,
     output:
         # the rows stay in the chain's parts/ (stored once, in git for the study); summary.json
         # lists them with their hashes and is written again by a rerun. The chain's
@@ -25,7 +23,8 @@ rule chain:
         seed=r"\d+",
     params:
         # the chain's settings, in Snakemake's records; a chain folder made with others stops
-        # the plan (chain_recorded_settings), also where there are no records (a fresh clone)
+        # the plan while the Snakefile is read (chain_recorded_settings), also where there are
+        # no records (a fresh clone) and whatever exists downstream
         settings=lambda w: chain_identity(w.cond, w.seed, w.direction),
     threads: WORKERS
     resources:
