@@ -4,6 +4,7 @@ import math
 import os
 import pickle
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -24,6 +25,7 @@ from reflexlib.physics.trial import Setup, evaluate
 
 TINY = dict(targets=(1.3, 1.4), generations=3, popsize=6, mu=3, seed=4,
             setup=Setup(T=250, noise_start=100))
+FOUR = {**TINY, "generations": 4}
 
 
 def test_published_targets():
@@ -98,8 +100,8 @@ def test_killed_chain_resumes_to_the_same_dataset(tmp_path):
             assert (out / name).read_bytes() == (tmp_path / "whole" / name).read_bytes(), name
 
 
-def test_mismatched_checkpoint_is_refused(tmp_path):
-    run_chain(ChainSettings(**TINY), tmp_path / "c", workers=1, stream=open(os.devnull, "w"))
+def test_mismatched_checkpoint_is_refused(tmp_path, tiny_whole):
+    _copy(tiny_whole[0], tmp_path / "c")                  # a finished chain of TINY
     other = ChainSettings(**{**TINY, "generations": 4})
     with pytest.raises(CheckpointMismatch, match="generations"):
         run_chain(other, tmp_path / "c", workers=1, stream=open(os.devnull, "w"))
@@ -312,6 +314,54 @@ def _interrupted(out, settings=None):
     return len(pd.read_csv(out / "convergence.csv"))
 
 
+# ---- chains several tests start from, each computed once per session (pytest-xdist: once per
+# worker that needs it); a test copies the folder (:func:`_copy`) and never changes the original
+
+def _copy(folder, to):
+    """A copy of a shared chain folder at ``to`` (which may exist, empty: a test's tmp_path)."""
+    shutil.copytree(folder, to, dirs_exist_ok=True)
+    return to
+
+
+@pytest.fixture(scope="session")
+def tiny_stopped(tmp_path_factory):
+    """A chain of TINY as :func:`_interrupted` leaves it, and its generations logged (4)."""
+    out = tmp_path_factory.mktemp("tiny_stopped") / "chain"
+    return out, _interrupted(out)
+
+
+@pytest.fixture(scope="session")
+def tiny_whole(tmp_path_factory):
+    """A chain of TINY run uninterrupted to its end, and its dataset (the test's own copy each
+    time: ``tiny_whole[1]()``)."""
+    out = tmp_path_factory.mktemp("tiny_whole") / "chain"
+    ds = run_chain(ChainSettings(**TINY), out, workers=1, stream=open(os.devnull, "w"))
+    return out, ds.copy
+
+
+@pytest.fixture(scope="session")
+def four_whole(tmp_path_factory):
+    """A chain of FOUR run uninterrupted, never flushing a pending file (its folder, and its dataset
+    as ``four_whole[1]()``)."""
+    import reflexlib.search.pending as pending
+    out = tmp_path_factory.mktemp("four_whole") / "chain"
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(pending, "PENDING_EVERY", 10 ** 6)
+        ds = run_chain(ChainSettings(**FOUR), out, workers=1, stream=open(os.devnull, "w"))
+    return out, ds.copy
+
+
+@pytest.fixture(scope="session")
+def four_stopped_flushing(tmp_path_factory):
+    """A chain of FOUR flushing after every generation, as :func:`_interrupted` leaves it."""
+    import reflexlib.search.pending as pending
+    out = tmp_path_factory.mktemp("four_stopped") / "chain"
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(pending, "PENDING_EVERY", 1)
+        _interrupted(out, ChainSettings(**FOUR))
+    return out
+
+
 def test_finished_chain_run_again_writes_its_files_again(tmp_path):
     """What Snakemake does on a rerun: delete the outputs, run the same command; they come back."""
     args = [sys.executable, "-m", "reflexlib", "chain", "--targets", "1.3", "1.4", "--generations", "2",
@@ -328,18 +378,18 @@ def test_finished_chain_run_again_writes_its_files_again(tmp_path):
         assert (tmp_path / n).read_bytes() == data, n
 
 
-def test_resumed_chain_says_where_and_ends_like_an_uninterrupted_one(tmp_path):
-    assert _interrupted(tmp_path / "a") == 4
+def test_resumed_chain_says_where_and_ends_like_an_uninterrupted_one(tmp_path, tiny_stopped, tiny_whole):
+    assert tiny_stopped[1] == 4
+    _copy(tiny_stopped[0], tmp_path / "a")
     log = _StopAt("never")
     resumed = run_chain(ChainSettings(**TINY), tmp_path / "a", workers=1, stream=log)
     assert "resumed at target 1 (1.400 m/s), generation 1" in "".join(log.lines)
-    whole = run_chain(ChainSettings(**TINY), tmp_path / "b", workers=1, stream=open(os.devnull, "w"))
-    pd.testing.assert_frame_equal(resumed, whole)
+    pd.testing.assert_frame_equal(resumed, tiny_whole[1]())
 
 
 @pytest.mark.parametrize("damage", ["delete", "truncate"])
-def test_damaged_part_is_named_before_any_work(tmp_path, damage):
-    _interrupted(tmp_path)
+def test_damaged_part_is_named_before_any_work(tmp_path, damage, tiny_stopped):
+    _copy(tiny_stopped[0], tmp_path)
     part = next((tmp_path / "parts").glob("00_*.parquet"))
     if damage == "delete":
         part.unlink()
@@ -353,18 +403,18 @@ def test_damaged_part_is_named_before_any_work(tmp_path, damage):
 
 
 @pytest.mark.parametrize("content", [b"", b"\x80\x05truncated", b"not a pickle at all"])
-def test_corrupt_checkpoint_names_the_file_and_the_choices(tmp_path, content):
-    _interrupted(tmp_path)
+def test_corrupt_checkpoint_names_the_file_and_the_choices(tmp_path, content, tiny_stopped):
+    _copy(tiny_stopped[0], tmp_path)
     (tmp_path / "checkpoint.pkl").write_bytes(content)
     from reflexlib.search import ChainDamaged
     with pytest.raises(ChainDamaged, match="checkpoint.pkl cannot be read.*delete the chain folder"):
         run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=open(os.devnull, "w"))
 
 
-def test_changed_physics_fingerprint_is_refused(tmp_path, monkeypatch):
+def test_changed_physics_fingerprint_is_refused(tmp_path, monkeypatch, tiny_stopped):
     """A checkpoint records the bits of two short trials; code that computes others may not resume."""
     import reflexlib.search.chain as S
-    _interrupted(tmp_path)
+    _copy(tiny_stopped[0], tmp_path)
     real = S.physics_fingerprint
 
     def other_physics(setup):
@@ -380,12 +430,12 @@ def test_changed_physics_fingerprint_is_refused(tmp_path, monkeypatch):
     run_chain(ChainSettings(**TINY), tmp_path, workers=1, stream=open(os.devnull, "w"))   # same code: fine
 
 
-def test_other_blas_kernels_resume_with_a_note(tmp_path, monkeypatch):
+def test_other_blas_kernels_resume_with_a_note(tmp_path, monkeypatch, tiny_stopped):
     """A chain begun on other OpenBLAS kernels resumes (the physics is the same) and says that
     its search's last bits now differ; a checkpoint records the kernels it began with."""
     import reflexlib.search.checkpoint as S
     from reflexlib.environment import blas_core
-    _interrupted(tmp_path)
+    _copy(tiny_stopped[0], tmp_path)
     ck = tmp_path / "checkpoint.pkl"
     state = pickle.loads(ck.read_bytes())
     assert state["versions"]["blas core"] == blas_core()
@@ -458,11 +508,12 @@ def test_bad_workers_leave_no_folder(tmp_path):
     assert not (tmp_path / "c").exists()
 
 
-def test_status_of_a_stopped_and_of_a_finished_chain(tmp_path):
+def test_status_of_a_stopped_and_of_a_finished_chain(tmp_path, tiny_stopped, tiny_whole):
     """`reflexlib status` reads where each chain stands from its files (issue 12's progress)."""
     from reflexlib.search import chain_status
     runs = tmp_path / "results" / "normal" / "chains"
-    assert _interrupted(runs / "seed4_up") == 4           # 3 generations of 1.3, 1 of 1.4
+    _copy(tiny_stopped[0], runs / "seed4_up")
+    assert tiny_stopped[1] == 4                           # 3 generations of 1.3, 1 of 1.4
     st = chain_status(runs / "seed4_up")
     assert st["state"] == "running or stopped" and st["trials_done"] == 4 * 6 and st["trials"] == 36
     assert (st["target"], st["generation"]) == (1.4, 1)
@@ -471,7 +522,7 @@ def test_status_of_a_stopped_and_of_a_finished_chain(tmp_path):
     assert st["per_target"][1.3]["walking_fraction"] == pytest.approx(first.walking.mean())
     assert st["walking_samples"] == round((conv.walking * 6).sum())
     assert st["control_steps"] == conv.steps.sum() and st["trials_per_s"] > 0
-    run_chain(ChainSettings(**TINY), runs / "seed5_down", workers=1, stream=open(os.devnull, "w"))
+    _copy(tiny_whole[0], runs / "seed5_down")             # a finished chain
     assert chain_status(runs / "seed5_down")["state"] == "complete"
     r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(tmp_path / "results")],
                        capture_output=True, text=True)
@@ -565,8 +616,6 @@ def _chain_files(out):
             if p.is_file() and p.name != "lock"}
 
 
-FOUR = {**TINY, "generations": 4}
-
 
 @pytest.fixture
 def flush_every(monkeypatch):
@@ -575,23 +624,22 @@ def flush_every(monkeypatch):
     return lambda n: monkeypatch.setattr(pending, "PENDING_EVERY", n)
 
 
-def test_pending_files_keep_every_byte_of_the_parts(tmp_path, flush_every):
+def test_pending_files_keep_every_byte_of_the_parts(tmp_path, flush_every, four_whole):
     """Flushing after every generation or never: the same parts, byte for byte, the same
     convergence log and the same draws; no pending file is left when the chain ends."""
-    flush_every(10 ** 6)
-    never = run_chain(ChainSettings(**FOUR), tmp_path / "never", workers=1, stream=_quiet())
+    never_folder, never = four_whole[0], four_whole[1]()        # flushed never
     flush_every(1)
     every = run_chain(ChainSettings(**FOUR), tmp_path / "every", workers=1, stream=_quiet())
     pd.testing.assert_frame_equal(every, never)
-    a, b = _chain_files(tmp_path / "never"), _chain_files(tmp_path / "every")
+    a, b = _chain_files(never_folder), _chain_files(tmp_path / "every")
     parts = [n for n in a if n.startswith("parts/")]
     assert len(parts) == 2 and all(a[n] == b[n] for n in parts)
     assert sorted(a) == sorted(b)                       # no pending/ left, nothing else added
     conv = lambda d: pd.read_csv(d / "convergence.csv").drop(columns="seconds")
-    pd.testing.assert_frame_equal(conv(tmp_path / "every"), conv(tmp_path / "never"))
+    pd.testing.assert_frame_equal(conv(tmp_path / "every"), conv(never_folder))
 
 
-def test_checkpoint_keeps_only_the_rows_since_the_last_flush(tmp_path, flush_every):
+def test_checkpoint_keeps_only_the_rows_since_the_last_flush(tmp_path, flush_every, four_whole):
     flush_every(2)
     with pytest.raises(KeyboardInterrupt):
         run_chain(ChainSettings(**FOUR), tmp_path / "a", workers=1, stream=_StopAt("target 1.40 gen   3/"))
@@ -606,13 +654,11 @@ def test_checkpoint_keeps_only_the_rows_since_the_last_flush(tmp_path, flush_eve
     # resumed with another flush interval: the dataset of an uninterrupted run that never flushed
     flush_every(1)
     resumed = run_chain(ChainSettings(**FOUR), tmp_path / "a", workers=1, stream=_quiet())
-    flush_every(10 ** 6)
-    whole = run_chain(ChainSettings(**FOUR), tmp_path / "b", workers=1, stream=_quiet())
-    pd.testing.assert_frame_equal(resumed, whole)
+    pd.testing.assert_frame_equal(resumed, four_whole[1]())       # uninterrupted, never flushed
     assert not (tmp_path / "a" / "pending").exists()
 
 
-def test_a_version_4_checkpoint_resumes_with_its_rows(tmp_path, flush_every):
+def test_a_version_4_checkpoint_resumes_with_its_rows(tmp_path, flush_every, four_whole):
     """The format before pending files: every row of the target in the checkpoint."""
     flush_every(10 ** 6)
     _interrupted(tmp_path / "a", ChainSettings(**FOUR))
@@ -623,21 +669,20 @@ def test_a_version_4_checkpoint_resumes_with_its_rows(tmp_path, flush_every):
     ck.write_bytes(pickle.dumps({**state, "version": 4}))
     flush_every(1)
     resumed = run_chain(ChainSettings(**FOUR), tmp_path / "a", workers=1, stream=_quiet())
-    flush_every(10 ** 6)
-    whole = run_chain(ChainSettings(**FOUR), tmp_path / "b", workers=1, stream=_quiet())
-    pd.testing.assert_frame_equal(resumed, whole)
+    pd.testing.assert_frame_equal(resumed, four_whole[1]())       # uninterrupted, never flushed
     assert _chain_files(tmp_path / "a")["parts/01_target_1.400.parquet"] == \
-        _chain_files(tmp_path / "b")["parts/01_target_1.400.parquet"]
+        _chain_files(four_whole[0])["parts/01_target_1.400.parquet"]
     ck.write_bytes(pickle.dumps({**state, "version": 3}))
     with pytest.raises(CheckpointMismatch, match="format 3, this code reads 5"):
         run_chain(ChainSettings(**FOUR), tmp_path / "a", workers=1, stream=_quiet())
 
 
-def test_a_pending_file_the_checkpoint_does_not_name_is_removed(tmp_path, flush_every):
+def test_a_pending_file_the_checkpoint_does_not_name_is_removed(tmp_path, flush_every, four_stopped_flushing,
+                                                                 four_whole):
     """Written after the checkpoint's generation by a killed run (or of a finished target):
     removed and named; the run writes it again."""
     flush_every(1)
-    _interrupted(tmp_path / "a", ChainSettings(**FOUR))
+    _copy(four_stopped_flushing, tmp_path / "a")
     stray = tmp_path / "a" / "pending" / "01_target_1.400_gen_001-001.parquet"
     stale = tmp_path / "a" / "pending" / "00_target_1.300_gen_000-000.parquet"
     names = {rec["file"] for rec in pickle.loads((tmp_path / "a" / "checkpoint.pkl").read_bytes())["pending"]}
@@ -648,14 +693,13 @@ def test_a_pending_file_the_checkpoint_does_not_name_is_removed(tmp_path, flush_
     resumed = run_chain(ChainSettings(**FOUR), tmp_path / "a", workers=1, stream=log)
     text = "".join(log.lines)
     assert "removed what a stopped run left:" in text and stray.name in text and stale.name in text
-    whole = run_chain(ChainSettings(**FOUR), tmp_path / "b", workers=1, stream=_quiet())
-    pd.testing.assert_frame_equal(resumed, whole)
+    pd.testing.assert_frame_equal(resumed, four_whole[1]())       # uninterrupted
 
 
 @pytest.mark.parametrize("damage", ["delete", "truncate"])
-def test_damaged_pending_file_is_named_before_any_work(tmp_path, flush_every, damage):
+def test_damaged_pending_file_is_named_before_any_work(tmp_path, flush_every, damage, four_stopped_flushing):
     flush_every(1)
-    _interrupted(tmp_path, ChainSettings(**FOUR))
+    _copy(four_stopped_flushing, tmp_path)
     [rec] = pickle.loads((tmp_path / "checkpoint.pkl").read_bytes())["pending"]
     p = tmp_path / "pending" / rec["file"]
     p.unlink() if damage == "delete" else p.write_bytes(p.read_bytes()[:50])
