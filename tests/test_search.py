@@ -23,6 +23,8 @@ from reflexlib.search import (DATASET_COLUMNS, MAX_REDRAWS, MIN_POPSIZE, ChainSe
 from reflexlib.search.sampler import _es_seed
 from reflexlib.physics.trial import Setup, evaluate
 
+from cli_in_process import run_reflexlib
+
 TINY = dict(targets=(1.3, 1.4), generations=3, popsize=6, mu=3, seed=4,
             setup=Setup(T=250, noise_start=100))
 FOUR = {**TINY, "generations": 4}
@@ -594,9 +596,8 @@ def test_status_says_when_a_chain_has_lost_walking(tmp_path):
     log.to_csv(out / "convergence.csv", index=False)
     assert chain_status(out)["without_walker"] == LOST_WALKING + 9
 
-    def status():
-        r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(tmp_path / "results")],
-                           capture_output=True, text=True)
+    def status():                       # in this process (tests/cli_in_process.py)
+        r = run_reflexlib("status", tmp_path / "results")
         assert r.returncode == 0, r.stderr
         return r.stdout
     assert f"lost walking: no trial walked in the last {LOST_WALKING + 9} generations" in status()

@@ -18,6 +18,8 @@ from reflexlib.search.progress import PLAN, Reporter, progress_line, study_statu
 from reflexlib.search import run_chain
 from reflexlib.study import condition
 
+from cli_in_process import run_reflexlib
+
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = [("normal", "up"), ("normal", "down"), ("other_cost", "up"), ("other_cost", "down")]
 
@@ -52,8 +54,9 @@ def held(folder):
 
 
 def status(root) -> list:
-    """The lines of `reflexlib status root`, which must succeed."""
-    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(root)], capture_output=True, text=True)
+    """The lines of `reflexlib status root` (run in this process: tests/cli_in_process.py), which
+    must succeed."""
+    r = run_reflexlib("status", root)
     assert r.returncode == 0, r.stderr
     return r.stdout.splitlines()
 
@@ -150,7 +153,7 @@ def test_status_of_a_partly_finished_smoke_study(partly):
     # a planned table there from before the plan is one the run makes again: not counted made
     tables = root / "normal" / "gaits" / "seed1_A.csv"
     os.utime(tables, (tables.stat().st_mtime - 3600,) * 2)
-    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(root)], capture_output=True, text=True)
+    r = run_reflexlib("status", root)
     assert "gait tables 0/3 (+40/440 gaits under way" in r.stdout, r.stdout
 
 
@@ -372,7 +375,7 @@ def test_status_names_the_replacement_of_a_replaced_chain(partly, tmp_path):
     shutil.copytree(partly[0], root)
     record = root / "normal" / "chains" / "replaced.json"
     record.write_text(json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 4, "why": "x"}]}))
-    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(root)], capture_output=True, text=True)
+    r = run_reflexlib("status", root)
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     said = [i for i, l in enumerate(lines) if l.startswith("    replaced in its dataset by ")]
@@ -392,7 +395,7 @@ def test_status_shows_a_replaced_chain_the_plan_leaves_out(partly, tmp_path):
         json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 4, "why": "x"}]}))
     kept = {n: v for n, v in partly[1].items() if n != "normal/chains/seed1_down"}
     write_plan(root, {n: (root / n, s.trials) for n, (_, s) in kept.items()}, {})
-    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(root)], capture_output=True, text=True)
+    r = run_reflexlib("status", root)
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     heads = [l.split()[0] for l in lines if l and not l.startswith(" ") and "/chains/" in l.split()[0]]
@@ -422,8 +425,7 @@ def test_a_chains_rate_is_that_of_its_latest_hour(tmp_path):
     st = chain_status(out)
     assert st["trials_per_s"] == pytest.approx(2.0) and st["rate_window_s"] == pytest.approx(RATE_WINDOW)
     assert st["eta_s"] == pytest.approx((20 * 600 - 20 * (slow + fast)) / 2.0)
-    r = subprocess.run([sys.executable, "-m", "reflexlib", "status", str(tmp_path / "results")],
-                       capture_output=True, text=True)
+    r = run_reflexlib("status", tmp_path / "results")
     assert r.returncode == 0, r.stderr
     assert "2.00 trials/s (last 60 min), ETA " in r.stdout, r.stdout
     # a single generation longer than the window still gives a rate: its own
