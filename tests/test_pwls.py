@@ -347,13 +347,13 @@ def test_committed_quick_modulators_know_their_span():
 
 
 def test_generated_gait_warns_outside_the_span():
-    """The quick modulator at 1.0 m/s (its data: 1.125-1.367 m/s) warns, naming span and target;
+    """The quick modulator at 1.0 m/s (its data: 1.151-1.368 m/s) warns, naming span and target;
     inside the span, or with the span unknown, it does not (a 5-step protocol: only the warning
     is tested here)."""
     from reflexlib.modulator.gait import GaitProtocol, generated_gait
     mod = Modulator.read_csv(QUICK / "normal" / "modulators" / "seed1_A1.csv")
     short = GaitProtocol(retries=0, max_steps=5)
-    with pytest.warns(SpanWarning, match=r"generated_gait: target 1 m/s .* 1\.125-1\.367 m/s"):
+    with pytest.warns(SpanWarning, match=r"generated_gait: target 1 m/s .* 1\.151-1\.368 m/s"):
         generated_gait(mod, 1.0, protocol=short)
     with warnings.catch_warnings():
         warnings.simplefilter("error", SpanWarning)
@@ -371,7 +371,7 @@ def test_speed_control_and_gait_sweep_warn_outside_the_span():
     short = GaitProtocol(retries=0, max_steps=5, switch_x=1e-4, measure_from=1e-4, measure_to=1.0)
     with warnings.catch_warnings():
         warnings.simplefilter("error", SpanWarning)
-        with pytest.raises(SpanWarning, match=r"speed_control: target 1\.4 m/s .* 1\.125-1\.367"):
+        with pytest.raises(SpanWarning, match=r"speed_control: target 1\.4 m/s .* 1\.151-1\.368"):
             speed_control(mod, [1.2, 1.4], protocol=short)
         with pytest.raises(SpanWarning, match=r"gait_sweep: target 1\.1 m/s"):
             gait_sweep({"a": mod, "b": mod.replace(["G_HFL"], mod)}, [1.2, 1.1], protocol=short)
