@@ -12,7 +12,6 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-import yaml
 
 from reflexlib.search.progress import PLAN, Reporter, progress_line, study_status, write_plan
 from reflexlib.search import run_chain
@@ -62,11 +61,8 @@ def status(root) -> list:
 
 
 def _smoke_config(results):
-    from snakemake.utils import validate
-    cfg = yaml.safe_load((ROOT / "profiles" / "smoke.yaml").read_text())
-    cfg["results"] = str(results)
-    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
-    return cfg
+    from reflexlib.study import load_config
+    return load_config("profiles/smoke.yaml", root=ROOT, results=str(results))
 
 
 @pytest.fixture(scope="module")
