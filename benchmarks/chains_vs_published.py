@@ -5,11 +5,12 @@
 The yardstick of a chain's progress (docs/study.md) is the published run's own search log of the
 same condition, dataset number (a replacement chain's: the dataset it stands in for), direction
 and target (``search_generations.csv.gz`` beside the config's ``published_logs``). Per chain and
-target of ``<results>/<condition>/chains/seed*_*/convergence.csv`` this prints, over the generations the chain has so far, its mean of the
-population's mean f, its best f, its walking fraction (of the counted trials: the injected start
-is not counted, docs/protocol.md §1), and the published chain's mean f and best f so far over the
-same generations. A condition's ``target_scale`` maps a chain target back to the logged one
-(docs/short_body_target.md). Reads files only; nothing is simulated.
+target of ``<results>/<condition>/chains/seed*_*/convergence.csv`` this prints, over the
+generations the chain has so far, its mean of the population's mean f, its best f, its walking
+fraction (of the counted trials: the injected start is not counted, docs/protocol.md §1), and the
+published chain's mean f and best f so far over the same generations. A condition's
+``target_scale`` maps a chain target back to the logged one (docs/short_body_target.md). Reads
+files only; nothing is simulated.
 """
 from __future__ import annotations
 
