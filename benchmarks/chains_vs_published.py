@@ -23,6 +23,7 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from reflexlib.report.datasets import counted_trials  # noqa: E402
 from reflexlib.study import condition, load_config  # noqa: E402
 from reflexlib.study.paths import resolve  # noqa: E402
 
@@ -40,8 +41,7 @@ def compare(results: Path, cond, generations: pd.DataFrame) -> pd.DataFrame:
         c = pd.read_csv(log)
         for target, g in c.groupby("target", sort=False):
             n = len(g)
-            injected = g["injected"].fillna(0).to_numpy(float) if "injected" in g else np.zeros(n)
-            counted = cond.popsize - injected
+            counted = counted_trials(g, cond.popsize)
             logged = round(float(target) / cond.target_scale, 3)
             p = generations[(generations.condition == cond.name) & (generations.dataset == dataset)
                             & (generations.chain == chain) & np.isclose(generations.target, logged)]

@@ -53,6 +53,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from reflexlib.study.paths import resolve  # noqa: E402
+from reflexlib.report.datasets import counted_trials  # noqa: E402
 from reflexlib.search import ChainSettings, run_chain  # noqa: E402
 from reflexlib.study import condition, load_config  # noqa: E402
 
@@ -147,7 +148,7 @@ def run_one(direction: str, seed: int, sigma0: float, generations: int, workers:
     run_chain(S, out, workers=workers, progress_every=10)
     wall = time.time() - t0
     conv = pd.read_csv(out / "convergence.csv")
-    counted = S.popsize - conv["injected"]
+    counted = counted_trials(conv, S.popsize)
     walking = (conv["walking"] * counted).round()
     best_so_far = np.minimum.accumulate(conv["best_f"].to_numpy())
     walked = np.flatnonzero(walking.to_numpy() > 0)

@@ -51,7 +51,7 @@ from ..search.dataset import read_dataset, read_part
 from ..search.status import chain_runs
 
 __all__ = ["EFFICIENCY_JSON", "MACHINES_JSON", "PUBLISHED_CONDITION", "physics_floor_efficiency",
-           "read_measurements", "floors_by_cpu", "chain_runs", "load_dataset", "published_by_target",
+           "read_measurements", "floors_by_cpu", "counted_trials", "chain_runs", "load_dataset", "published_by_target",
            "load_convergence", "dataset_tables", "SUMMARY_COLUMNS", "WALL_TIME_COLUMNS",
            "BY_TARGET_COLUMNS", "BY_MACHINE_COLUMNS", "replaced_key", "replaced_table", "REPLACED_COLUMNS"]
 
@@ -181,7 +181,7 @@ def replaced_table(conds, run, convergence) -> pd.DataFrame:
             if log is None:
                 continue
             for t, g in log.groupby("target", sort=False):
-                n_c = _counted(g, cond.popsize)
+                n_c = counted_trials(g, cond.popsize)
                 rows.append(dict(condition=c, dataset=r.dataset, chain=r.chain, lost_chain=r.lost,
                                  replaced_by=r.replacement, target=t, generations=len(g),
                                  n_trials=len(g) * cond.popsize,
@@ -195,7 +195,7 @@ def _sum(log: pd.DataFrame, col: str) -> float:
     return float(log[col].sum()) if col in log and len(log) else np.nan
 
 
-def _counted(log: pd.DataFrame, popsize: int) -> np.ndarray:
+def counted_trials(log: pd.DataFrame, popsize: int) -> np.ndarray:
     """The counted trials of each logged generation: λ less the injected start mean (§1; its
     sample is not stored and the logs' walking fraction leaves it out)."""
     injected = log["injected"].fillna(0).to_numpy(float) if "injected" in log else np.zeros(len(log))
@@ -278,7 +278,7 @@ def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None
             done_trials, finished = 0, 0
             for (d, t), g in log.groupby(["chain", "target"], sort=False):
                 n_t = len(g) * cond.popsize
-                n_c = float(_counted(g, cond.popsize).sum())
+                n_c = float(counted_trials(g, cond.popsize).sum())
                 is_known = known is None or (d, round(float(t), 3)) in known
                 mine = (df["chain"] == d) & np.isclose(df["target"], t) if df is not None else None
                 n_w = int(mine.sum()) if is_known and mine is not None else (0 if is_known else np.nan)
@@ -317,7 +317,7 @@ def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None
                 speed_max=ok["speed"].max() if has else np.nan,
                 cot_median=ok["cot"].median() if has else np.nan,
                 generations_logged=len(log),
-                n_walking_log=(float((log["walking"] * _counted(log, cond.popsize)).sum())
+                n_walking_log=(float((log["walking"] * counted_trials(log, cond.popsize)).sum())
                                if len(log) else np.nan),
                 targets_finished=finished, control_steps=steps, chain_seconds=seconds,
                 trials_per_chain_second=n_trials / seconds if seconds > 0 else np.nan,
