@@ -60,7 +60,10 @@ def unavailable() -> str | None:
         pwd.getpwnam("mysql")
     except KeyError:
         return f"no system user 'mysql' (apt-get install {PACKAGES})"
-    if SYSTEM_CONF.exists() or (SYSTEM_CONF.is_symlink() and not _stale_link(SYSTEM_CONF)):
+    if _ours(SYSTEM_CONF):                      # a stale one is removed when the cluster starts
+        if not _stale_link(SYSTEM_CONF):
+            return f"{SYSTEM_CONF} is a running test cluster's: another test cluster is running here"
+    elif SYSTEM_CONF.exists() or SYSTEM_CONF.is_symlink():
         return f"{SYSTEM_CONF} exists: this machine has its own SLURM configuration, not touched"
     busy = [f"{name} {port}" for name, port in PORTS.items() if _port_in_use(port)]
     if busy:
@@ -68,9 +71,26 @@ def unavailable() -> str | None:
     return None
 
 
-def _stale_link(path: Path) -> bool:
-    """A symlink left by a cluster of ours that was not torn down (its target is gone)."""
-    return path.is_symlink() and not path.exists() and "reflexlib-slurm-" in os.readlink(path)
+def _ours(path: Path) -> bool:
+    """A symlink into a cluster directory of ours (``reflexlib-slurm-``)."""
+    return path.is_symlink() and "reflexlib-slurm-" in os.readlink(path)
+
+
+def _stale_link(path: Path, port: int = PORTS["slurmctld"]) -> bool:
+    """A symlink left by a cluster of ours that was not torn down (its process was killed): it
+    points into a ``reflexlib-slurm-`` directory, and that directory is gone or no slurmctld
+    listens on our port. Left in place it would make every SLURM client on the machine (the
+    executor plugin runs ``scontrol show config`` whenever Snakemake starts) wait about 9 s for a
+    controller that is not there, and the tests skip."""
+    return _ours(path) and (not path.exists() or not _port_in_use(port))
+
+
+def _remove_stale(path: Path) -> None:
+    """Remove a stale link of ours (:func:`_stale_link`) and what its cluster left in /tmp."""
+    target = Path(os.readlink(path))
+    path.unlink()
+    if target.parent.name.startswith("reflexlib-slurm-") and target.parent.parent == Path(tempfile.gettempdir()):
+        shutil.rmtree(target.parent, ignore_errors=True)
 
 
 def _die_with_parent() -> None:
@@ -232,7 +252,7 @@ class SlurmCluster:
 
             SYSTEM_CONF.parent.mkdir(parents=True, exist_ok=True)
             if _stale_link(SYSTEM_CONF):
-                SYSTEM_CONF.unlink()
+                _remove_stale(SYSTEM_CONF)
             SYSTEM_CONF.symlink_to(self.conf)
             self._linked = True
             self._start("slurmctld", [_which("slurmctld"), "-D", "-i"], "log/slurmctld.log")
