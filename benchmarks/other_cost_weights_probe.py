@@ -32,6 +32,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from reflexlib.physics import params as P  # noqa: E402
 from reflexlib.physics.trial import Setup, evaluate  # noqa: E402
+from reflexlib.study import load_config  # noqa: E402
+from reflexlib.study.paths import resolve  # noqa: E402
 
 #: (name, (alpha_c, alpha_v, alpha_t))
 WEIGHTS = (("normal", (5000.0, 5.0, 1.0)), ("paper other cost", (2500.0, 5.0, 0.0)),
@@ -69,10 +71,12 @@ def start_costs(seeds) -> pd.DataFrame:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4])
-    ap.add_argument("--logs", type=Path,
-                    default=ROOT.parent / "shared" / "data" / "published" / "search_generations.csv.gz")
+    ap.add_argument("--logs", type=Path, help="the published search_generations.csv.gz (default: "
+                    "beside the config's published_logs)")
     ap.add_argument("--json", type=Path, default=ROOT / "results" / "benchmarks" / "other_cost_weights.json")
     a = ap.parse_args(argv)
+    if a.logs is None:
+        a.logs = resolve(load_config(root=ROOT)["published_logs"]).parent / "search_generations.csv.gz"
     if not a.logs.exists():
         print(f"no published search logs at {a.logs}", file=sys.stderr)
         return 2
