@@ -59,7 +59,9 @@ def xdist_group(item) -> str | None:
 def pytest_collection_modifyitems(config, items):
     """A test that runs the workflow (a dry run included) or a SLURM cluster is slow: the fast
     tier (``-m "not slow"``) leaves it out. Under pytest-xdist, the readers of a shared fixture
-    form one group (:func:`xdist_group`)."""
+    form one group (:func:`xdist_group`). The SLURM tests come first: their group is the longest
+    (the smoke study made twice, locally and through SLURM, side by side), so it starts first
+    and the other worker takes everything else meanwhile."""
     xdist = config.pluginmanager.hasplugin("xdist")
     for item in items:
         if item.get_closest_marker("workflow") or item.get_closest_marker("slurm"):
@@ -67,6 +69,7 @@ def pytest_collection_modifyitems(config, items):
         group = xdist_group(item) if xdist else None
         if group:
             item.add_marker(pytest.mark.xdist_group(group))
+    items.sort(key=lambda item: item.get_closest_marker("slurm") is None)     # stable: else as collected
 
 
 def copy_checkout(repo: Path) -> Path:
