@@ -23,7 +23,7 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from reflexlib.report.datasets import counted_trials  # noqa: E402
+from reflexlib.search import counted_trials, walking_trials  # noqa: E402
 from reflexlib.study import condition, load_config  # noqa: E402
 from reflexlib.study.paths import resolve  # noqa: E402
 
@@ -49,7 +49,7 @@ def compare(results: Path, cond, generations: pd.DataFrame) -> pd.DataFrame:
             rows.append(dict(condition=cond.name, chain=folder.name, dataset=dataset, target=float(target),
                              logged_target=logged, generations=n,
                              mean_f=float(g["mean_f"].mean()), best_f=float(g["best_f"].min()),
-                             walking=float((g["walking"] * counted).sum() / counted.sum()),
+                             walking=float(walking_trials(g, cond.popsize).sum() / counted.sum()),
                              published_generations=len(p),
                              published_mean_f=float(p["mean_f"].mean()) if len(p) else np.nan,
                              published_best_f=float(p["best_f_so_far"].iloc[-1]) if len(p) else np.nan))

@@ -38,7 +38,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from reflexlib.physics.trial import evaluate  # noqa: E402
-from reflexlib.report.datasets import counted_trials  # noqa: E402
+from reflexlib.search import counted_trials, walking_trials  # noqa: E402
 from reflexlib.search import ChainSettings, run_chain  # noqa: E402
 from reflexlib.search.dataset import read_dataset  # noqa: E402
 from reflexlib.study import condition, load_config  # noqa: E402
@@ -90,8 +90,7 @@ def run_one(direction, seed, scale, generations, workers, scratch: Path) -> dict
     run_chain(S, out, workers=workers, progress_every=10)
     wall = time.time() - t0
     conv = pd.read_csv(out / "convergence.csv")
-    counted = counted_trials(conv, S.popsize)
-    walking = (conv["walking"] * counted).round()
+    counted, walking = counted_trials(conv, S.popsize), np.round(walking_trials(conv, S.popsize))
     d = read_dataset(out)
     start = evaluate(S.setup.start_mean, S.targets[0], setup=S.setup)
     return dict(scale=scale, direction=direction, seed=seed, target=S.targets[0],

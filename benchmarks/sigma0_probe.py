@@ -53,7 +53,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from reflexlib.study.paths import resolve  # noqa: E402
-from reflexlib.report.datasets import counted_trials  # noqa: E402
+from reflexlib.search import counted_trials, walking_trials  # noqa: E402
 from reflexlib.search import ChainSettings, run_chain  # noqa: E402
 from reflexlib.study import condition, load_config  # noqa: E402
 
@@ -148,10 +148,9 @@ def run_one(direction: str, seed: int, sigma0: float, generations: int, workers:
     run_chain(S, out, workers=workers, progress_every=10)
     wall = time.time() - t0
     conv = pd.read_csv(out / "convergence.csv")
-    counted = counted_trials(conv, S.popsize)
-    walking = (conv["walking"] * counted).round()
+    counted, walking = counted_trials(conv, S.popsize), np.round(walking_trials(conv, S.popsize))
     best_so_far = np.minimum.accumulate(conv["best_f"].to_numpy())
-    walked = np.flatnonzero(walking.to_numpy() > 0)
+    walked = np.flatnonzero(walking > 0)
     return dict(sigma0=sigma0, direction=direction, seed=seed, target=S.targets[0],
                 generations=generations, popsize=S.popsize, trials_counted=int(counted.sum()),
                 walking_samples=int(walking.sum()),

@@ -27,6 +27,13 @@ if "NUMBA_CACHE_DIR" not in _os.environ:
     _os.environ["NUMBA_CACHE_DIR"] = numba_cache_dir()
     if "numba" in _sys.modules:     # numba read its config already: tell it too
         _sys.modules["numba"].config.CACHE_DIR = _os.environ["NUMBA_CACHE_DIR"]
+# filed by the functions' place in the package, so that every checkout shares it (reflexlib.numba_cache)
+if not _os.environ.get("NUMBA_CACHE_LOCATOR_CLASSES"):
+    _os.environ["NUMBA_CACHE_LOCATOR_CLASSES"] = ("reflexlib.numba_cache.PackageCacheLocator,UserProvidedCacheLocator,"
+                                                  "InTreeCacheLocator,UserWideCacheLocator,IPythonCacheLocator,"
+                                                  "ZipCacheLocator")
+    if "numba" in _sys.modules:
+        _sys.modules["numba"].config.CACHE_LOCATOR_CLASSES = _os.environ["NUMBA_CACHE_LOCATOR_CLASSES"]
 
 # Kept for the package's callers of before (the README's example, docs, notebooks, users' code):
 _source_hash, _cpu_has = source_hash, cpu_has

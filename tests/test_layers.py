@@ -2,6 +2,7 @@
 paths of the flat layout that are kept as aliases of the moved modules."""
 import ast
 import importlib
+import os
 import shutil
 import subprocess
 import sys
@@ -98,6 +99,30 @@ def test_the_source_hash_covers_the_compiled_code_and_the_physics():
             "modulator/gait.py"} <= names
     assert all(n.startswith("physics/") or b"njit" in (PACKAGE / n).read_bytes() for n in names)
     assert "cli.py" not in names and "report/claims.py" not in names
+
+
+def test_copies_of_the_package_share_numba_s_cache(tmp_path):
+    """A compiled function cached by one copy of the package is loaded, not compiled again, by
+    another copy at another path (reflexlib.numba_cache.PackageCacheLocator); each copy's
+    numba cache is keyed by its own source (NUMBA_CACHE_DIR is left to the package)."""
+    code = ("import reflexlib, sys\n"
+            "assert reflexlib.__file__.startswith(sys.argv[1]), reflexlib.__file__\n"
+            "from reflexlib.physics.energy import cot\n"
+            "print(cot(100.0, 2.0, 80.0))\n")
+    said = []
+    for copy in ("a", "b"):
+        shutil.copytree(ROOT / "reflexlib", tmp_path / copy / "reflexlib",
+                        ignore=shutil.ignore_patterns("__pycache__"))
+        env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cache"), "NUMBA_DEBUG_CACHE": "1",
+               "PYTHONPATH": str(tmp_path / copy)}
+        env.pop("NUMBA_CACHE_DIR", None)
+        env.pop("NUMBA_CACHE_LOCATOR_CLASSES", None)
+        r = subprocess.run([sys.executable, "-c", code, str(tmp_path / copy)], cwd=tmp_path / copy, env=env,
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        said.append(r.stdout)
+    assert "data saved" in said[0] and "physics" in said[0], said[0]
+    assert "data loaded" in said[1] and "data saved" not in said[1], said[1]
 
 
 def _planning_code() -> str:

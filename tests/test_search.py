@@ -727,3 +727,13 @@ def test_write_atomic_that_fails_halfway_leaves_the_old_file_and_no_temporary(tm
     (tmp_path / "a.tmp.txt").write_text("not a temporary file")
     assert remove_leftovers(tmp_path) == [tmp_path / "a.txt.tmp123"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.tmp.txt", "a.txt"]
+
+
+def test_counted_and_walking_trials_leave_the_injected_start_out():
+    """A chain log's counted trials are λ less the injected start (an old log without the column,
+    or a row without a value, counts all λ); its walking trials are the fractions' walkers."""
+    from reflexlib.search import counted_trials, walking_trials
+    log = pd.DataFrame(dict(walking=[7 / 19, 0.5, 0.25], injected=[1, 0, np.nan]))
+    assert counted_trials(log, 20).tolist() == [19, 20, 20]
+    assert walking_trials(log, 20).tolist() == pytest.approx([7, 10, 5], abs=1e-12)
+    assert counted_trials(log.drop(columns="injected"), 20).tolist() == [20, 20, 20]

@@ -47,11 +47,12 @@ import numpy as np
 import pandas as pd
 
 from .claims import PAPER_PER_TARGET
+from ..search.convergence import counted_trials, walking_trials
 from ..search.dataset import read_dataset, read_part
 from ..search.status import chain_runs
 
 __all__ = ["EFFICIENCY_JSON", "MACHINES_JSON", "PUBLISHED_CONDITION", "physics_floor_efficiency",
-           "read_measurements", "floors_by_cpu", "counted_trials", "chain_runs", "load_dataset", "published_by_target",
+           "read_measurements", "floors_by_cpu", "chain_runs", "load_dataset", "published_by_target",
            "load_convergence", "dataset_tables", "SUMMARY_COLUMNS", "WALL_TIME_COLUMNS",
            "BY_TARGET_COLUMNS", "BY_MACHINE_COLUMNS", "replaced_key", "replaced_table", "REPLACED_COLUMNS"]
 
@@ -185,7 +186,7 @@ def replaced_table(conds, run, convergence) -> pd.DataFrame:
                 rows.append(dict(condition=c, dataset=r.dataset, chain=r.chain, lost_chain=r.lost,
                                  replaced_by=r.replacement, target=t, generations=len(g),
                                  n_trials=len(g) * cond.popsize,
-                                 walking_fraction=float((g["walking"] * n_c).sum() / n_c.sum()),
+                                 walking_fraction=float(walking_trials(g, cond.popsize).sum() / n_c.sum()),
                                  control_steps=_sum(g, "steps"), chain_seconds=_sum(g, "seconds"),
                                  why=r.why))
     return pd.DataFrame(rows, columns=REPLACED_COLUMNS).astype({"control_steps": "Int64"})
@@ -193,13 +194,6 @@ def replaced_table(conds, run, convergence) -> pd.DataFrame:
 
 def _sum(log: pd.DataFrame, col: str) -> float:
     return float(log[col].sum()) if col in log and len(log) else np.nan
-
-
-def counted_trials(log: pd.DataFrame, popsize: int) -> np.ndarray:
-    """The counted trials of each logged generation: λ less the injected start mean (§1; its
-    sample is not stored and the logs' walking fraction leaves it out)."""
-    injected = log["injected"].fillna(0).to_numpy(float) if "injected" in log else np.zeros(len(log))
-    return popsize - injected
 
 
 def _cpu(log: pd.DataFrame) -> pd.Series:
@@ -317,7 +311,7 @@ def dataset_tables(conds, run, datasets, convergence, floors: dict | None = None
                 speed_max=ok["speed"].max() if has else np.nan,
                 cot_median=ok["cot"].median() if has else np.nan,
                 generations_logged=len(log),
-                n_walking_log=(float((log["walking"] * counted_trials(log, cond.popsize)).sum())
+                n_walking_log=(float(walking_trials(log, cond.popsize).sum())
                                if len(log) else np.nan),
                 targets_finished=finished, control_steps=steps, chain_seconds=seconds,
                 trials_per_chain_second=n_trials / seconds if seconds > 0 else np.nan,

@@ -4,12 +4,14 @@ Modules by concern: :mod:`~reflexlib.search.sampler` (pycma, bounds by rejection
 :mod:`~reflexlib.search.settings` (:class:`ChainSettings`), :mod:`~reflexlib.search.chain` (the
 chain loop, :func:`run_chain`), :mod:`~reflexlib.search.checkpoint` (checkpoints and the lock),
 :mod:`~reflexlib.search.dataset` (the Parquet parts and :func:`read_dataset`),
+:mod:`~reflexlib.search.convergence` (a chain's log: its counted and walking trials),
 :mod:`~reflexlib.search.pending` (the unfinished target's samples, in files written once),
 :mod:`~reflexlib.search.status` (a chain's state from its files), :mod:`~reflexlib.search.progress`
 (the study's progress, ``reflexlib status``), :mod:`~reflexlib.search.start` (a start gait for a
 condition the paper did not run). The names below are the package's API (``reflexlib.search.run_chain``).
 """
 from .chain import finish_chain, finish_target, run_chain, start_chain
+from .convergence import counted_trials, walking_trials
 from .checkpoint import CHECKPOINT_VERSION, chain_lock, load_checkpoint, verify_parts
 from .dataset import DATASET_COLUMNS, DATASET_DTYPES, read_dataset, read_part, write_parquet
 from .errors import ChainDamaged, ChainError, ChainLocked, CheckpointMismatch
@@ -23,4 +25,5 @@ __all__ = ["ChainSettings", "run_chain", "chain_targets", "speed_targets", "carr
            "ChainDamaged", "ChainLocked", "read_dataset", "new_strategy", "cma_strategy", "ask_in_bounds",
            "injected", "MAX_REDRAWS", "MIN_POPSIZE", "LOST_WALKING", "INJECT_START",
            "chain_lock", "load_checkpoint", "verify_parts", "start_chain", "finish_target", "chain_status",
-           "finish_chain", "noise_seed", "write_parquet", "RATE_WINDOW", "CHECKPOINT_VERSION", "chain_runs"]
+           "finish_chain", "noise_seed", "write_parquet", "RATE_WINDOW", "CHECKPOINT_VERSION", "chain_runs",
+           "counted_trials", "walking_trials"]

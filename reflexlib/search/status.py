@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .convergence import counted_trials, walking_trials
+
 __all__ = ["chain_status", "chain_runs", "LOST_WALKING", "RATE_WINDOW"]
 
 #: Generations in a row without a walking trial after which `reflexlib status` says a chain has
@@ -42,8 +44,8 @@ def chain_status(out) -> dict:
     lam, G = settings["popsize"], settings["generations"]
     total = lam * G * len(settings["targets"])
     done = lam * len(conv)
-    counted = (lam - conv["injected"]) if "injected" in conv else lam
-    walking = (conv["walking"] * counted).round() if len(conv) else pd.Series(dtype=float)
+    counted = counted_trials(conv, lam)
+    walking = np.round(walking_trials(conv, lam)) if len(conv) else np.zeros(0)
     per_target = {}
     for t, g in conv.assign(w=walking, n=counted).groupby("target", sort=False) if len(conv) else []:
         per_target[float(t)] = dict(generations=len(g), walking_fraction=float(g.w.sum() / g.n.sum()),
@@ -54,7 +56,7 @@ def chain_status(out) -> dict:
     recent = max(1, int(np.searchsorted(latest, RATE_WINDOW, side="right"))) if len(conv) else 0
     window = float(latest[recent - 1]) if recent else 0.0
     rate = lam * recent / window if window > 0 else float("nan")
-    walked = np.flatnonzero(walking.to_numpy() > 0) if len(conv) else np.zeros(0, int)
+    walked = np.flatnonzero(walking > 0)
     without = len(conv) - 1 - int(walked[-1]) if len(walked) else len(conv)
     complete = (out / "summary.json").exists() and done == total
     return dict(folder=str(out), state="complete" if complete else "running or stopped",
@@ -62,8 +64,7 @@ def chain_status(out) -> dict:
                 target=float(conv["target"].iloc[-1]) if len(conv) else settings["targets"][0],
                 generation=int(conv["generation"].iloc[-1]) + 1 if len(conv) else 0,
                 generations_done=len(conv),
-                trials_counted=int(counted.sum()) if isinstance(counted, pd.Series) else done,
-                walking_samples=int(walking.sum()) if len(conv) else 0, per_target=per_target,
+                trials_counted=int(counted.sum()), walking_samples=int(walking.sum()), per_target=per_target,
                 control_steps=int(conv["steps"].sum()) if "steps" in conv else None,
                 seconds=seconds, trials_per_s=rate, rate_window_s=window, without_walker=without,
                 eta_s=(total - done) / rate if rate == rate and rate > 0 else float("nan"))
