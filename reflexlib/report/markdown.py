@@ -289,7 +289,9 @@ def write_report(config: dict, results, *, report, claims_csv, manifest_json,
 
     s += ["## Fig 18 — robustness\n",
           "Paper: under a shorter body, doubled delays and other cost weights, circuits 1&2 again do "
-          "about as well as all 56.\n", fig("fig18_robustness", "Fig 18"),
+          "about as well as all 56. The paper's two other-cost datasets are not independent: they share "
+          "one down chain, identical in the published search logs (docs/protocol.md, \"Fig 18\"); ours "
+          "have a down chain each.\n", fig("fig18_robustness", "Fig 18"),
           md(table("fig18_robustness.csv"),
              cols=["condition", "key", "mean", "std", "n", "v_min", "v_max", "steady_gaits"])]
 
