@@ -53,8 +53,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from reflexlib.study.paths import resolve  # noqa: E402
-from reflexlib.search import counted_trials, walking_trials  # noqa: E402
-from reflexlib.search import ChainSettings, run_chain  # noqa: E402
+from reflexlib.search import ChainSettings, counted_trials, run_chain, walking_trials  # noqa: E402
 from reflexlib.study import condition, load_config  # noqa: E402
 
 CONDITION = "double_delay"

@@ -11,8 +11,8 @@ chain loop, :func:`run_chain`), :mod:`~reflexlib.search.checkpoint` (checkpoints
 condition the paper did not run). The names below are the package's API (``reflexlib.search.run_chain``).
 """
 from .chain import finish_chain, finish_target, run_chain, start_chain
-from .convergence import counted_trials, walking_trials
 from .checkpoint import CHECKPOINT_VERSION, chain_lock, load_checkpoint, verify_parts
+from .convergence import counted_trials, walking_trials
 from .dataset import DATASET_COLUMNS, DATASET_DTYPES, read_dataset, read_part, write_parquet
 from .errors import ChainDamaged, ChainError, ChainLocked, CheckpointMismatch
 from .sampler import (MAX_REDRAWS, MIN_POPSIZE, ask_in_bounds, carry_over, cma_strategy, injected,
