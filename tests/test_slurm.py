@@ -75,16 +75,17 @@ def through_slurm(c: slurm_cluster.SlurmCluster) -> list[str]:
             "--slurm-init-seconds-before-status-checks", "1", "--seconds-between-status-checks", "2"]
 
 
-def snakemake_beside(cwd: Path, args: list[str], env: dict, work, timeout=1500):
-    """Snakemake ``args`` in ``cwd`` in the background while ``work()`` runs here, then waited
-    for: (CompletedProcess, its seconds). Its output goes to a file (a pipe would fill and stop
-    it while nobody reads)."""
+def run_snakemake(cwd: Path, args: list[str], env: dict | None = None, meanwhile=None, timeout=1200):
+    """Snakemake ``args`` in ``cwd``: (CompletedProcess, its seconds). With ``meanwhile``, that
+    runs here while Snakemake runs in the background. Its output goes to a file (a pipe would
+    fill and stop it while nobody reads)."""
     t0 = time.perf_counter()
     with tempfile.TemporaryFile("w+") as out:
         proc = subprocess.Popen(SNAKEMAKE + args, cwd=cwd, env=env, stdout=out, stderr=subprocess.STDOUT,
                                 text=True)
         try:
-            work()
+            if meanwhile is not None:
+                meanwhile()
             proc.wait(timeout=timeout)
         finally:
             if proc.poll() is None:
@@ -174,8 +175,8 @@ def test_the_smoke_study_through_slurm_equals_a_local_run(cluster, request, tmp_
     remote = copy_checkout(tmp_path_factory.mktemp("smoke") / "slurm")
     args = ["--configfile", "profiles/smoke.yaml", "--config", f"results={SMOKE_RESULTS}"]
     before = {j["JobID"] for j in cluster.sacct("JobID")}
-    r, t_slurm = snakemake_beside(remote, [*through_slurm(cluster), *args], cluster.env,
-                                  lambda: request.getfixturevalue("smoke_study"))
+    r, t_slurm = run_snakemake(remote, [*through_slurm(cluster), *args], cluster.env,
+                               meanwhile=lambda: request.getfixturevalue("smoke_study"))
     smoke_study = request.getfixturevalue("smoke_study")
     assert r.returncode == 0, (r.stdout + r.stderr)[-5000:] + failed_job_logs(remote, r.stdout + r.stderr)
     print(f"\nsmoke study, side by side: local --cores 2 {smoke_study.seconds:.0f} s, through SLURM "
@@ -260,47 +261,42 @@ def test_a_cancelled_chain_job_resumes_to_the_same_dataset(cluster, tmp_path_fac
     (base / "resume.yaml").write_text(RESUME_CONFIG)
     args = [f"{CHAIN}/summary.json", "--configfile", str(base / "resume.yaml")]
     local, remote = repo_copy(base / "local"), repo_copy(base / "slurm")
+    r, t_local = run_snakemake(local, ["--cores", "2", *args])
+    assert r.returncode == 0, (r.stdout + r.stderr)[-5000:]
     lam, G = 8, 10
     before = {j["JobID"] for j in cluster.sacct("JobID")}
-    runs = {}
 
     def start(*extra):
-        runs["t0"] = time.perf_counter()
+        nonlocal t0
+        t0 = time.perf_counter()
         return subprocess.Popen(SNAKEMAKE + through_slurm(cluster) + list(extra) + args, cwd=remote,
                                 env=cluster.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True)
 
-    def through_slurm_cancelled():
-        proc = None
-        try:
-            # 1. cancelled in the first target, no retry: the workflow fails; run it again
-            proc = start("--retries", "0")
-            cancel_chain_when(cluster, remote, proc, lambda p: len(p) >= 3)
-            out = proc.communicate(timeout=600)[0]
-            runs["first"] = time.perf_counter() - runs["t0"]
-            assert proc.returncode != 0, out[-3000:]
-            assert (remote / CHAIN / "checkpoint.pkl").exists()
-            assert not (remote / CHAIN / "summary.json").exists()
-            runs["attempts"] = [[d for _, _, d in progress(remote)]]
+    proc, t0 = None, 0.0
+    try:
+        # 1. cancelled in the first target, no retry: the workflow fails; run it again
+        proc = start("--retries", "0")
+        cancel_chain_when(cluster, remote, proc, lambda p: len(p) >= 3)
+        out = proc.communicate(timeout=600)[0]
+        t_first = time.perf_counter() - t0
+        assert proc.returncode != 0, out[-3000:]
+        assert (remote / CHAIN / "checkpoint.pkl").exists()
+        assert not (remote / CHAIN / "summary.json").exists()
+        first = [d for _, _, d in progress(remote)]
+        assert first[0] == lam and len(first) < 2 * G, first       # started afresh, stopped early
 
-            # 2. the run again, cancelled in the second target: the profile's retries resubmit it
-            proc = start()
-            cancel_chain_when(cluster, remote, proc, lambda p: p and p[-1][0] == 1.4 and p[-1][1] >= 3)
-            runs["attempts"].append([d for _, _, d in progress(remote)])   # up to the cancel, at least
-            out = proc.communicate(timeout=900)[0]
-            runs["second"] = time.perf_counter() - runs["t0"]
-            assert proc.returncode == 0, out[-5000:]
-        finally:
-            if proc is not None and proc.poll() is None:
-                proc.kill()
-                proc.communicate()
-
-    # the uninterrupted chain, made locally while the cancelled one runs through SLURM
-    r, t_local = snakemake_beside(local, ["--cores", "2", *args], None, through_slurm_cancelled)
-    assert r.returncode == 0, r.stdout[-5000:]
-    first, second = runs["attempts"]
-    assert first[0] == lam and len(first) < 2 * G, first           # started afresh, stopped early
-    t_first, t_second = runs["first"], runs["second"]
+        # 2. the run again, cancelled in the second target: the profile's retries resubmit it
+        proc = start()
+        cancel_chain_when(cluster, remote, proc, lambda p: p and p[-1][0] == 1.4 and p[-1][1] >= 3)
+        second = [d for _, _, d in progress(remote)]                # up to the cancel, at least
+        out = proc.communicate(timeout=900)[0]
+        t_second = time.perf_counter() - t0
+        assert proc.returncode == 0, out[-5000:]
+    finally:
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.communicate()
 
     # each attempt took up where the previous one's last checkpoint left it (a restart would
     # begin again at one generation's worth of trials): the run again went on right after the
@@ -310,7 +306,7 @@ def test_a_cancelled_chain_job_resumes_to_the_same_dataset(cluster, tmp_path_fac
     assert third[0] > second[-1] and third[-1] == 2 * G * lam, (second, third)
     for attempt in (first, second, third):
         assert all(b - a == lam for a, b in zip(attempt, attempt[1:])), attempt
-    print(f"\nresumption, side by side: local chain {t_local:.0f} s; through SLURM, run cancelled {t_first:.0f} s, "
+    print(f"\nresumption: local chain {t_local:.0f} s; through SLURM, run cancelled {t_first:.0f} s, "
           f"run again (cancelled, retried) {t_second:.0f} s; trials done at the starts of the three "
           f"attempts {first[0]}, {second[0]}, {third[0]} of {2 * G * lam}")
     states = [j["State"].split()[0] for j in cluster.sacct("JobID", "Comment", "State")
