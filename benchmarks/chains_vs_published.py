@@ -24,7 +24,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from reflexlib.search import counted_trials, walking_trials  # noqa: E402
-from reflexlib.study import condition, load_config  # noqa: E402
+from reflexlib.study import load_condition, load_config  # noqa: E402
 from reflexlib.study.paths import resolve  # noqa: E402
 
 
@@ -69,7 +69,7 @@ def main(argv=None) -> int:
     generations = pd.read_csv(resolve(logs, ROOT).parent / "search_generations.csv.gz")
     results = resolve(a.results, ROOT)
     names = a.conditions or [c for c in config["run"] if c in config["conditions"]]
-    table = pd.concat([compare(results, condition(config, n), generations) for n in names],
+    table = pd.concat([compare(results, load_condition(config, n, results), generations) for n in names],
                       ignore_index=True)
     with pd.option_context("display.width", 200, "display.max_rows", 500):
         print(table.round({"mean_f": 0, "best_f": 0, "walking": 3, "published_mean_f": 0,

@@ -630,14 +630,14 @@ def test_a_replaced_chain_is_in_no_dataset_and_its_seconds_stay_in_the_study(tmp
     (:func:`replaced_table`), and its seconds count in the study's wall."""
     import json
     from reflexlib.report import datasets as dsm
-    from reflexlib.study import replaced_chains
+    from reflexlib.study import check_replaced, read_replaced, replaced_path
     from types import SimpleNamespace
     _chain(tmp_path, "normal", "seed1_up", [(1.3, 2)], 1000, 10.0, [(1.3, [1.3, 1.31])])
     _chain(tmp_path, "normal", "seed1_down", [(1.2, 2), (1.1, 2)], 500, 50.0, [(1.2, [1.2]), (1.1, [])])
     _chain(tmp_path, "normal", "seed4_down", [(1.2, 2)], 500, 20.0, [(1.2, [1.15, 1.18, 1.2])])
     (tmp_path / "normal" / "chains" / "replaced.json").write_text(json.dumps(
         {"replaced": [{"dataset": 1, "chain": "down", "seed": 4, "why": "lost walking at 1.1"}]}))
-    rep = replaced_chains(tmp_path, "normal", (1,))
+    rep = check_replaced(read_replaced(replaced_path(tmp_path, "normal")), (1,))
     cond = SimpleNamespace(seeds=(1,), popsize=2, replaced=rep, target_scale=1.0,
                            chain_folders=lambda s: {"up": "seed1_up", "down": "seed4_down"})
     data = {("normal", 1): dsm.load_dataset(tmp_path, "normal", 1, cond.chain_folders(1))}
@@ -656,6 +656,11 @@ def test_a_replaced_chain_is_in_no_dataset_and_its_seconds_stay_in_the_study(tmp
     assert (t["lost_chain"] == "seed1_down").all() and (t["why"] == "lost walking at 1.1").all()
 
 
+def _normal_config(results, seeds):
+    from reflexlib.study import validate_config
+    return validate_config({"results": str(results), "run": ["normal"], "conditions": {"normal": {"seeds": seeds}}})
+
+
 @pytest.mark.parametrize("entry, names", [
     ({"dataset": 2, "chain": "down", "seed": 4, "why": "x"}, "dataset 2 is not one of the seeds"),
     ({"dataset": 1, "chain": "down", "seed": 3, "why": "x"}, "seed 3 is already a dataset's"),
@@ -664,44 +669,58 @@ def test_a_replaced_chain_is_in_no_dataset_and_its_seconds_stay_in_the_study(tmp
 ])
 def test_a_bad_record_of_replaced_chains_names_its_file(tmp_path, entry, names):
     import json
-    from reflexlib.study import replaced_chains
+    from reflexlib.study import load_condition
+    cfg = _normal_config(tmp_path, seeds=[1, 3])
     path = tmp_path / "normal" / "chains" / "replaced.json"
     path.parent.mkdir(parents=True)
     path.write_text(json.dumps({"replaced": [entry]}))
     with pytest.raises(ValueError, match=names) as e:
-        replaced_chains(tmp_path, "normal", (1, 3))
+        load_condition(cfg, "normal")
     assert str(path) in str(e.value)
-    assert replaced_chains(tmp_path, "other", (1, 3)) == ()      # no record: no replacement
+    assert load_condition(cfg, "normal", results=tmp_path / "other").replaced == ()   # no record: none
 
 
 def test_a_chain_is_replaced_once_by_a_seed_of_its_own(tmp_path):
     import json
-    from reflexlib.study import replaced_chains
+    from reflexlib.study import load_condition
+    cfg = _normal_config(tmp_path, seeds=[1, 2])
     path = tmp_path / "normal" / "chains" / "replaced.json"
     path.parent.mkdir(parents=True)
     two = [{"dataset": 1, "chain": "down", "seed": s, "why": "x"} for s in (4, 5)]
     path.write_text(json.dumps({"replaced": two}))
     with pytest.raises(ValueError, match="seed1_down is replaced twice"):
-        replaced_chains(tmp_path, "normal", (1, 2))
+        load_condition(cfg, "normal")
     path.write_text(json.dumps({"replaced": [two[0], {**two[0], "chain": "up"}]}))
     with pytest.raises(ValueError, match="seed 4 is already"):
-        replaced_chains(tmp_path, "normal", (1, 2))
+        load_condition(cfg, "normal")
 
 
 def test_a_condition_takes_its_replaced_chains_as_data(tmp_path):
-    """reflexlib.study.condition with the record read by its caller (as workflow/rules/common.smk
-    does) is the condition that reads it from the config's results folder; the records passed
-    are checked as the file's are, naming the record; none passed, none replaced."""
+    """reflexlib.study.condition reads no file: with the record read by its caller (as
+    load_condition and workflow/rules/common.smk do) it is the condition load_condition reads
+    from the config's results folder; the records passed are checked as the file's are, naming
+    the record; none passed, it does not know which chains its datasets merge and says so,
+    rather than take the lost chain."""
     import json
-    from reflexlib.study import ReplacedChain, condition, read_replaced, replaced_path, validate_config
-    cfg = validate_config({"results": str(tmp_path), "run": ["normal"], "conditions": {"normal": {"seeds": [1, 2]}}})
+    from reflexlib.study import ReplacedChain, condition, load_condition, read_replaced, replaced_path
+    cfg = _normal_config(tmp_path, seeds=[1, 2])
     path = replaced_path(cfg["results"], "normal")
     path.parent.mkdir(parents=True)
     path.write_text(json.dumps({"replaced": [{"dataset": 1, "chain": "down", "seed": 4, "why": "x"}]}))
-    read = condition(cfg, "normal")
+    read = load_condition(cfg, "normal")
     assert read.replaced == (ReplacedChain(1, "down", 4, "x"),) and read.chain_folders(1)["down"] == "seed4_down"
     assert condition(cfg, "normal", replaced=read_replaced(path), record=path) == read
     assert condition(cfg, "normal", replaced=()).replaced == ()
+    assert load_condition(cfg, "normal", results=tmp_path / "elsewhere").replaced == ()
+    unknown = condition(cfg, "normal")
+    assert unknown.seeds == (1, 2) and unknown.chain_settings(1, "up").seed == 1
+    for ask in (lambda: unknown.replaced, lambda: unknown.chain_folders(1)):
+        with pytest.raises(ValueError, match="^condition normal: its chains that lost walking .*load_condition"):
+            ask()
+    path.write_text("not json")                 # condition() reads no file: a broken record is not read
+    assert condition(cfg, "normal").seeds == (1, 2)
+    with pytest.raises(ValueError, match=f"^{path}: not a record of replaced chains"):
+        load_condition(cfg, "normal")
     with pytest.raises(ValueError, match=f"^{path}: seed1_down -> seed 2: seed 2 is already"):
         condition(cfg, "normal", replaced=[ReplacedChain(1, "down", 2, "x")], record=path)
     with pytest.raises(ValueError, match="^conditions.normal: replaced chains: seed3_up -> seed 4: dataset 3"):

@@ -25,7 +25,7 @@ from ..physics.trial import STARTS, Setup
 
 __all__ = ["Condition", "ReplacedChain", "condition", "body_from_config", "families", "format_A",
            "check_config", "config_errors", "CONFIG_SCHEMA", "load_config", "validate_config",
-           "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "check_replaced", "read_replaced", "replaced_chains",
+           "FAMILIES", "PAPER_STARTS", "REPLACED_JSON", "check_replaced", "load_condition", "read_replaced",
            "replaced_path", "start_of"]
 
 #: Gait families of one dataset: the A series (Fig 10), the 56 single substitutions (Figs 11–12),
@@ -59,7 +59,7 @@ def format_A(A: float) -> str:
 @dataclass(frozen=True)
 class ReplacedChain:
     """A dataset's chain that lost walking and the chain of another seed that stands in for it
-    (:func:`replaced_chains`; README, "A chain can lose walking")."""
+    (:func:`load_condition`; docs/study.md, "A chain can lose walking")."""
 
     dataset: int
     chain: str
@@ -101,11 +101,27 @@ class Condition:
     modulators: dict | None = None
     #: the start search's settings (config start_search) when rule start finds the start gait
     start_search: dict | None = None
-    #: chains that lost walking, each with the chain of another seed that stands in for it
-    replaced: tuple = ()
+    #: its chains that lost walking, each with the chain of another seed that stands in for it
+    #: (the record in its results, :func:`load_condition`); None when the condition was made from
+    #: the config alone and they are not known (:attr:`replaced` then raises)
+    replaced_record: tuple | None = None
     #: ``chains`` are the config's targets times this (config ``target_scale``); the published
     #: search logs file a chain target t under t / target_scale (docs/short_body_target.md)
     target_scale: float = 1.0
+
+    @property
+    def replaced(self) -> tuple:
+        """Its chains that lost walking (:class:`ReplacedChain`), as the record in its results has
+        them (docs/study.md, "A chain can lose walking"). Which chains a dataset merges is a fact
+        of the results, not of the config: a condition made from the config alone does not know
+        it and raises, naming :func:`load_condition`, rather than take the lost chain."""
+        if self.replaced_record is None:
+            raise ValueError(f"condition {self.name}: its chains that lost walking are a fact of the "
+                             f"results (<results>/{self.name}/chains/{REPLACED_JSON}), not of the "
+                             f"config; make it with reflexlib.study.load_condition(config, "
+                             f"{self.name!r}), or pass them: condition(config, {self.name!r}, "
+                             "replaced=read_replaced(replaced_path(results, name)))")
+        return self.replaced_record
 
     def chain_seed(self, dataset: int, direction: str) -> int:
         """The seed of the ``direction`` chain of dataset ``dataset``: the dataset's own seed, or
@@ -218,15 +234,6 @@ def check_replaced(records, seeds: tuple, where: str = "replaced") -> tuple:
     return out
 
 
-def replaced_chains(results, name: str, seeds: tuple) -> tuple:
-    """The :class:`ReplacedChain` entries of condition ``name``: the record
-    :func:`replaced_path` (README, "A chain can lose walking") where there is one, checked
-    (:func:`check_replaced`). The record is a fact of those results, not a setting: another
-    results folder, or a new condition, has none."""
-    path = replaced_path(results, name)
-    return check_replaced(read_replaced(path), seeds, where=str(path))
-
-
 def _substitution(name: str, spec) -> tuple:
     """The substituted parameters of condition ``name`` (config ``substitution``): ``true`` all
     56, ``false`` none, a list those it names, in the paper's order; a name that is not one of
@@ -248,14 +255,15 @@ def _substitution(name: str, spec) -> tuple:
 
 
 def condition(config: dict, name: str, replaced=None, record=None) -> Condition:
-    """The condition ``name`` of a (validated) config, with ``replaced``, its chains that lost
-    walking (:class:`ReplacedChain` entries, e.g. :func:`read_replaced` of its
-    :func:`replaced_path`, read by the caller: the workflow reads each condition's once,
-    workflow/rules/common.smk), checked against its seeds (:func:`check_replaced`; ``record``,
-    the file they were read from, is named by its messages). A condition with given modulators
-    has none. ``replaced=None`` reads the record of the config's ``results`` folder here
-    (:func:`replaced_chains`), as the notebooks and the workflow's scripts do; everything else
-    comes from ``config`` alone (README, "A chain can lose walking")."""
+    """The condition ``name`` of a (validated) config, from ``config`` alone: it reads no file.
+    ``replaced``, its chains that lost walking (:class:`ReplacedChain` entries, e.g.
+    :func:`read_replaced` of its :func:`replaced_path`, read by the caller: the workflow reads
+    each condition's once, workflow/rules/common.smk), is checked against its seeds
+    (:func:`check_replaced`; ``record``, the file they were read from, is named by its
+    messages). Without it the condition knows everything but which chains its datasets merge
+    (:attr:`Condition.replaced` raises); :func:`load_condition` reads the record from the
+    results. A condition with given modulators has none (docs/study.md, "A chain can lose
+    walking")."""
     conds = config["conditions"]
     if name not in conds:
         raise ValueError(f"unknown condition {name!r}; the config has {sorted(conds)}")
@@ -299,12 +307,10 @@ def condition(config: dict, name: str, replaced=None, record=None) -> Condition:
     seeds = (1,) if given else tuple(int(s) for s in c["seeds"])
     if given:
         replaced = ()
-    elif replaced is None:
-        replaced = replaced_chains(config.get("results", "results"), name, seeds)
-    else:
+    elif replaced is not None:
         replaced = check_replaced(replaced, seeds, where=str(record or f"conditions.{name}: replaced chains"))
     cond = Condition(
-        name=name, setup=setup, seeds=seeds, replaced=replaced,
+        name=name, setup=setup, seeds=seeds, replaced_record=replaced,
         chains=chains, target_scale=target_scale, generations=int(c["generations"]),
         popsize=int(c["popsize"]), mu=int(c["mu"]),
         sigma0=float(c["sigma0"]), A=A, M=int(c["M"]), modulators=given,
@@ -319,6 +325,19 @@ def condition(config: dict, name: str, replaced=None, record=None) -> Condition:
             except ValueError as e:
                 raise ValueError(f"conditions.{name}: {e}") from None
     return cond
+
+
+def load_condition(config: dict, name: str, results=None) -> Condition:
+    """:func:`condition` ``name`` with its record of the chains that lost walking read from
+    ``results`` (default the config's ``results`` folder; :func:`replaced_path`), checked
+    against its seeds (:func:`check_replaced`). The record is a fact of those results, not a
+    setting: another results folder, or a new condition, has none. The notebooks and scripts
+    that read a condition's datasets take it so."""
+    c = config["conditions"].get(name, {})
+    if c.get("modulators"):
+        return condition(config, name)
+    path = replaced_path(results if results is not None else config.get("results", "results"), name)
+    return condition(config, name, replaced=read_replaced(path), record=path)
 
 
 def families(cond: Condition, modulators: dict) -> dict:

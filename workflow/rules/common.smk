@@ -7,7 +7,7 @@ import shlex
 
 from reflexlib.modulator.figure_runs import run_names
 from reflexlib.physics import params as reflexlib_params
-from reflexlib.study import FAMILIES, condition, format_A, read_replaced, replaced_path
+from reflexlib.study import FAMILIES, format_A, load_condition
 
 R = config["results"]
 PY = sys.executable                      # papermill and scripts run in snakemake's own Python
@@ -27,13 +27,11 @@ if config["figure_condition"] not in RUN:
 FIG = config["figure_condition"]
 # Every check of a condition's values beyond the schema's is the library's (reflexlib.study.condition).
 # Its chains that lost walking are a fact of the results, not of the config: their record
-# <results>/<condition>/chains/replaced.json is read here, once, and passed in.
+# <results>/<condition>/chains/replaced.json is read here, once (reflexlib.study.load_condition).
 COND = {}
 for _name in RUN:
     try:
-        _record = None if config["conditions"][_name].get("modulators") else replaced_path(R, _name)
-        COND[_name] = condition(config, _name, replaced=read_replaced(_record) if _record else (),
-                                record=_record)
+        COND[_name] = load_condition(config, _name)
     except ValueError as _e:
         raise ValueError(f"config: {_e}") from None
 #: the conditions that search for their datasets (the others come with given modulators)

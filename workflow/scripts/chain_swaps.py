@@ -8,12 +8,12 @@ import pandas as pd
 
 from reflexlib.study.paths import resolve
 from reflexlib.search import read_dataset
-from reflexlib.study import condition
+from reflexlib.study import load_condition
 from reflexlib.modulator.swaps import samples_by_target, speed_bins, swap_gaits
 
 
 def main(sm):
-    cond = condition(sm.config, sm.config["figure_condition"])
+    cond = load_condition(sm.config, sm.config["figure_condition"])
     d = int(sm.config["chain_swaps"]["dataset"])
     folders = {s: cond.chain_folders(s) for s in cond.seeds}
     own = folders[d]
