@@ -118,12 +118,8 @@ def compute_chain(tmp: Path) -> dict:
 def compute_identity() -> dict:
     """Every condition of config.yaml as the workflow sees it (validated, defaults filled): its
     chains' identity (Snakemake reruns a chain whose identity changes) and its Setup."""
-    import yaml
-    from snakemake.utils import validate
-    from reflexlib.study import condition
-    root = HERE.parent
-    config = yaml.safe_load((root / "config.yaml").read_text())
-    validate(config, str(root / "workflow" / "schemas" / "config.schema.yaml"))
+    from reflexlib.study import condition, load_config
+    config = load_config(root=HERE.parent)
     out = {}
     for name in config["conditions"]:
         c = condition(config, name)
