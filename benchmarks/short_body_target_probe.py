@@ -4,7 +4,7 @@
         [--directions down up] [--generations 30] [--workers 1] [--json FILE] [--append]
 
 The short body's published search logs (Fig 18a; ``search_targets.csv`` and
-``search_generations.csv.gz`` beside the config's ``published_logs``) do not fit objective.md's
+``search_generations.csv.gz`` beside the config's ``published_logs``) do not fit docs/objective.md's
 cost at the targets they are logged under: at 1.2 and 1.3 m/s their walkers walk at a median 0.87 /
 0.95 m/s, slower than the start gait, yet score f ≈ -2700 in their very first generation, where the
 start gait itself scores -1436 / -273 in our model (docs/short_body_target.md). This runs the
