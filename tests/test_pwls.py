@@ -304,6 +304,17 @@ def test_fit_record_round_trip_keeps_the_span(tmp_path):
     assert Modulator.read_csv(f).speed_range is None and Modulator.read_csv(f).A is None
 
 
+def test_a_span_reaching_below_zero_is_read_back(tmp_path):
+    """A walking sample may drift backwards (a trial shorter than the stop rule's window cannot
+    stop): the record of a fit whose slowest sample has a negative mean speed reads back."""
+    rng = np.random.default_rng(12)
+    v = np.concatenate(([-0.04], rng.uniform(0.6, 1.1, 199)))
+    fit = fit_modulator(_dataset(v, 0.5 + 0.1 * rng.random(200), rng), 1.0, degree=2, M=10)
+    f = tmp_path / "seed1_A1.csv"
+    fit.to_csv(f)
+    assert Modulator.read_csv(f).speed_range == fit.speed_range == (-0.04, v.max())
+
+
 def test_a_modulator_without_metadata_writes_an_empty_record(tmp_path):
     f = tmp_path / "m.csv"
     Modulator(np.ones((N, 2)), speed_range=(1.0, 1.2)).to_csv(f)

@@ -70,7 +70,7 @@ def _read_fit_record(csv_path, degree: int) -> dict:
         span = rec.get("speed_range")
         if span is not None:
             lo, hi = (float(x) for x in span)
-            if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi):
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
                 raise ValueError(f"speed_range must be two finite speeds lo <= hi, got {span}")
             rec["speed_range"] = (lo, hi)
         if rec.get("degree", degree) != degree:

@@ -27,8 +27,8 @@ import pandas as pd
 
 from ..study import format_A
 
-__all__ = ["Context", "Claim", "CLAIMS", "VERDICTS", "verdicts", "mean_std", "protocol_note",
-           "leave_one_out_verdicts", "survival"]
+__all__ = ["Context", "Claim", "CLAIMS", "PAPER_DATASETS", "PAPER_VARIANTS", "VERDICTS", "verdicts",
+           "mean_std", "protocol_note", "leave_one_out_verdicts", "survival"]
 
 REPRODUCED, PARTLY, NOT_REPRODUCED = "reproduced", "partly", "not reproduced"
 NOT_TESTABLE, NOT_APPLICABLE = "not testable", "not applicable"
@@ -38,9 +38,19 @@ VERDICTS = (REPRODUCED, PARTLY, NOT_REPRODUCED, NOT_TESTABLE, NOT_APPLICABLE)
 PAPER_TRIALS = 17 * 300 * 20
 """Trials of one published dataset (docs/protocol.md §1: 17 targets × 300 generations × λ = 20)."""
 PAPER_GENERATIONS = 300
-PAPER_SAMPLES = (51_053, 49_171, 52_822)
-PAPER_SPEED_MIN = (0.565, 0.580, 0.563)
-PAPER_SPEED_MAX = (1.691, 1.634, 1.615)
+PAPER_DATASETS = {
+    "normal": dict(trials=PAPER_TRIALS, samples=(51_053, 49_171, 52_822),
+                   span=((0.565, 1.691), (0.580, 1.634), (0.563, 1.615))),
+    "short_body": dict(trials=13 * 300 * 20, samples=(50_450, 50_427), span=((0.298, 1.161), (0.281, 1.149))),
+    "double_delay": dict(trials=PAPER_TRIALS, samples=(42_204, 28_300), span=((0.465, 1.808), (0.596, 1.731))),
+    "other_cost": dict(trials=PAPER_TRIALS, samples=(46_207, 44_136), span=((0.613, 1.763), (0.613, 1.643))),
+}
+"""Per condition, the published datasets 1, 2 (, 3): trials, walking samples and speed span (m/s)
+(docs/published_numbers.md, "Fig 6 and the datasets"; the short body's up chains ran 4 targets,
+docs/protocol.md, "Fig 18")."""
+PAPER_SAMPLES = PAPER_DATASETS["normal"]["samples"]
+PAPER_SPEED_MIN = tuple(lo for lo, _ in PAPER_DATASETS["normal"]["span"])
+PAPER_SPEED_MAX = tuple(hi for _, hi in PAPER_DATASETS["normal"]["span"])
 PAPER_FIRST_TARGET = {"up": (1.3, (0.393, 0.429, 0.407)), "down": (1.2, (0.426, 0.373))}
 """Walking fraction of each chain's first target in the published logs (docs/protocol.md §1)."""
 PAPER_PER_TARGET = {
@@ -60,12 +70,21 @@ PAPER_REL_A = {10.0: (0.99685, 0.00180), 100.0: (0.99493, 0.00162), 1e4: (0.9928
 """Fig 10: relative ∫CoT (ratio of integrals) mean ± std, n = 3."""
 PAPER_TOP = {"G_HFL": 0.0112, "l_off_HAM": 0.0089, "theta_ref": 0.0071}
 """Fig 12: the only parameters whose substitution moves ∫CoT by more than 0.5% (n = 3)."""
-PAPER_CIRCUITS = {  # Figs 14 and 18: (circuits 1&2, all 56), each (mean, std)
-    "normal": ((0.98626, 0.00236), (0.99119, 0.00282)),
-    "short_body": ((0.98779, 0.00311), (0.98273, 0.00282)),
-    "double_delay": ((0.98949, 0.00247), (0.98900, 0.00310)),
-    "other_cost": ((0.98414, 0.00181), (0.98934, 0.00059)),
+PAPER_VARIANTS = {
+    "normal": dict(circuit1=(0.99627, 0.00655), circuit2=(0.99103, 0.00652),
+                   circuits12=(0.98626, 0.00236), all=(0.99119, 0.00282)),
+    "short_body": dict(circuit1=(0.99253, 0.01240), circuit2=(0.99525, 0.00317),
+                       circuits12=(0.98779, 0.00311), all=(0.98273, 0.00282)),
+    "double_delay": dict(circuit1=(1.00103, 0.00089), circuit2=(0.99025, 0.00036),
+                         circuits12=(0.98949, 0.00247), all=(0.98900, 0.00310)),
+    "other_cost": dict(circuit1=(0.98859, 0.00616), circuit2=(0.99384, 0.00329),
+                       circuits12=(0.98414, 0.00181), all=(0.98934, 0.00059)),
 }
+"""Figs 14 and 18: relative ∫CoT of circuit 1, circuit 2, circuits 1&2 and all 56 (the largest A;
+10² for the doubled delay), each (mean, std), n = 3 (normal) or 2 (docs/published_numbers.md,
+"Fig 14 and Fig 18")."""
+PAPER_CIRCUITS = {c: (v["circuits12"], v["all"]) for c, v in PAPER_VARIANTS.items()}
+"""(circuits 1&2, all 56) of :data:`PAPER_VARIANTS`."""
 PAPER_TRACKING = {"a": (0.034, 0.25), "b": (0.028, 0.275)}
 """Fig 9: RMS error against a 1 s moving average (m/s) and best lag (s), schedules (a), (b)."""
 PAPER_FIG8_SPEEDS = (0.9, 1.25, 1.6)

@@ -13,7 +13,7 @@ import pandas as pd
 from .. import analysis
 from ..study import condition
 from ..study.provenance import manifest
-from . import claims
+from . import claims, robustness
 
 __all__ = ["write_report"]
 
@@ -287,13 +287,58 @@ def write_report(config: dict, results, *, report, claims_csv, manifest_json,
           fig("fig07_snapshots", "Fig 7"), fig("fig08_gait_cycle", "Fig 8"), md(table("fig08_correlation.csv")),
           fig("fig09_speed_control", "Fig 9"), md(table("fig09_tracking.csv"))]
 
+    def robustness_lines() -> list:
+        """Fig 18's conditions: their settings, where they depart from the published script and
+        why, and their datasets beside the published (reflexlib.report.robustness)."""
+        conds = {n: condition(config, n) for n in run}
+        robust = {n: c for n, c in conds.items() if n != NORMAL and c.modulators is None}
+        if not robust:
+            return []
+        def shown(df):
+            """Numbers as read: fractions (``first_*``) in per cent, their gaps in percentage
+            points, speeds to the mm/s, the rest %g."""
+            def one(c, x):
+                if not isinstance(x, (float, int)) or isinstance(x, bool) or not np.isfinite(x):
+                    return x
+                if "first" in c:
+                    return f"{100 * x:.1f}%"
+                if "gap" in c:
+                    return f"{100 * x:.1f}"
+                return f"{x:.3f}" if "speed" in c else f"{x:g}"
+            return pd.DataFrame({c: [one(c, x) for x in df[c]] for c in df.columns})
+
+        out = ["What each condition sets (`reflexlib.report.robustness.SETTING_COLUMNS`; delays in "
+               "control steps of SIMBICON, hip, knee and ankle circuits):\n",
+               md(shown(robustness.settings_table({n: c for n, c in conds.items() if c.modulators is None})))]
+        deps = robustness.departures(robust)
+        if deps:
+            out.append("Where a condition departs from the published script, and the evidence:\n")
+            out += [f"- {d.condition.replace('_', ' ')}: {d.setting} = {v:g}, the script's {d.script:g}: "
+                    f"{d.why} ({d.doc})" for d, v in deps]
+            out.append("")
+        beside = robustness.datasets_beside_published(ds, table("dataset_walking_by_target.csv"), robust)
+        if len(beside):
+            out += ["Their datasets beside the published (`docs/published_numbers.md`; walking fractions of "
+                    "the first targets and the per-target gaps |ours − published| in percentage points, from "
+                    "the published search logs, `dataset_walking_by_target.csv`):\n",
+                    md(shown(beside))]
+            out += [f"- {r.condition.replace('_', ' ')}: first targets walk {r.ours:.1%} (mean of {r.chains} "
+                    f"chains), the published {r.published:.1%} ({r.published_chains}): "
+                    f"{100 * r.gap:+.1f} points" for r in robustness.first_target_gaps(beside).itertuples()
+                    if np.isfinite(r.gap)]
+            out.append("")
+        return out
+
+
     s += ["## Fig 18 — robustness\n",
           "Paper: under a shorter body, doubled delays and other cost weights, circuits 1&2 again do "
           "about as well as all 56. The paper's two other-cost datasets are not independent: they share "
           "one down chain, identical in the published search logs (docs/protocol.md, \"Fig 18\"); ours "
-          "have a down chain each.\n", fig("fig18_robustness", "Fig 18"),
+          "have a down chain each. In the figure the paper's values are the dashed lines (mean) and hatched "
+          "bands (± std) over our bars.\n", fig("fig18_robustness", "Fig 18"),
           md(table("fig18_robustness.csv"),
              cols=["condition", "key", "mean", "std", "n", "v_min", "v_max", "steady_gaits"])]
+    s += robustness_lines()
 
     def loo_lines() -> list:
         """Beyond the paper: each ∫CoT claim's verdict with each single target of each dataset left out."""

@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-__all__ = ["DPI", "save_figure", "save_image_figure", "write_table", "placeholder",
+__all__ = ["DPI", "reference_marks", "save_figure", "save_image_figure", "write_table", "placeholder",
            "placeholder_figure", "note", "footnote", "bars", "A_colors", "VARIANT_COLORS", "VARIANT_LABELS",
            "speed_colors", "legend_patches", "show_image", "fmt_num"]
 
@@ -181,11 +181,30 @@ def bars(ax, labels, means, stds=None, points=None, colors=None, *, baseline: fl
         ax.set_xlim(x.min() - 0.5 - width / 2, x.max() + 0.5 + width / 2)
 
 
-def legend_patches(ax, colors: dict, labels: dict | None = None, **kw):
-    """A legend of filled boxes: ``colors`` {key: colour}, ``labels`` {key: text}."""
+def reference_marks(ax, positions, means, stds=None, *, width: float = 0.7, color="k") -> None:
+    """Another run's values over bars at ``positions`` (e.g. the paper's): a dashed line at each
+    mean across the bar's ``width`` and a hatched band of ± its std. NaN means draw nothing."""
+    x = np.asarray(positions, float)
+    means = np.asarray(means, float)
+    stds = np.full(len(x), np.nan) if stds is None else np.asarray(stds, float)
+    for xi, m, s in zip(x, means, stds):
+        if not np.isfinite(m):
+            continue
+        if np.isfinite(s) and s > 0:
+            ax.fill_between([xi - width / 2, xi + width / 2], m - s, m + s, facecolor="none",
+                            edgecolor=color, hatch="////", lw=0, alpha=0.5, zorder=3)
+        ax.hlines(m, xi - width / 2, xi + width / 2, colors=color, linestyles="--", lw=1.0, zorder=4)
+
+
+def legend_patches(ax, colors: dict, labels: dict | None = None, *, reference: str | None = None, **kw):
+    """A legend of filled boxes: ``colors`` {key: colour}, ``labels`` {key: text}; with
+    ``reference``, an entry of that text for :func:`reference_marks`."""
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
     handles = [Patch(facecolor=c, edgecolor="k", lw=0.5, label=(labels or {}).get(k, str(k)))
                for k, c in colors.items()]
+    if reference:
+        handles.append(Line2D([], [], color="k", ls="--", lw=1.0, label=reference))
     return ax.legend(handles=handles, **kw)
 
 
