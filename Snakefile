@@ -42,7 +42,7 @@ rule all:
 
 
 onstart:
-    start_progress(workflow.dag.jobs, PROGRESS_INTERVAL)
+    start_progress(workflow.dag.jobs, PROGRESS_INTERVAL, workflow.dag.needrun_jobs(exclude_finished=False))
 
 
 onsuccess:

@@ -411,6 +411,23 @@ def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     assert "transitions" not in counts and "gaits" not in counts, counts
 
 
+@pytest.mark.workflow
+def test_the_progress_counts_only_the_products_a_run_makes(tmp_path):
+    """A run that remakes one notebook and the report (of the committed published run) plans
+    those two, not the gait and transition tables already there: the progress line would else
+    count them as still to make."""
+    from reflexlib.search.progress import PLAN
+    repo = fresh_clone(tmp_path)
+    r = subprocess.run(SNAKEMAKE + ["--cores", "2", "--configfile", "profiles/published.yaml",
+                                    "--forcerun", "nb_cot"], cwd=repo, capture_output=True, text=True,
+                       timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    plan = json.loads((repo / "results" / "published" / PLAN).read_text())
+    assert set(plan["products"]) == {"notebooks", "report"}, plan["products"]
+    assert plan["products"]["notebooks"] == ["results/published/notebooks/04_cot.ipynb"]
+    assert "report 1/1" in r.stdout + r.stderr and "gait tables" not in r.stdout + r.stderr
+
+
 def planned_jobs(out: str) -> set:
     """A dry run's jobs as {(rule, first output)}: the plan, whatever order it is printed in."""
     jobs, rule = set(), None

@@ -220,12 +220,14 @@ def study_chains():
     return dict(sorted(out.items()))
 
 
-def write_study_plan(jobs):
+def write_study_plan(jobs, needrun=None):
     """Write this run's plan (reflexlib.search.progress.write_plan): each chain job with its planned
     trials, every chain of the study, and the first output of every other job of PLAN_KINDS (a
-    gait table with its log)."""
+    gait table with its log) that is to run (``needrun``: those jobs of ``jobs``; None: all), so
+    that a product already up to date is not counted as one still to make."""
     from reflexlib.search.progress import write_plan
     chains, products = {}, {k: [] for k in PLAN_KINDS.values()}
+    needrun = None if needrun is None else set(needrun)
     for job in jobs:
         name, w = job.rule.name, job.wildcards
         kind = PLAN_KINDS.get("nb_" if name.startswith("nb_") else name)
@@ -233,19 +235,20 @@ def write_study_plan(jobs):
             folder = os.path.dirname(str(job.output[0]))
             trials = COND[w.cond].chain_settings(int(w.seed), w.direction).trials
             chains[os.path.relpath(folder, R)] = (folder, trials)
-        elif kind is not None:
+        elif kind is not None and (needrun is None or job in needrun):
             out = str(job.output[0])
             products[kind].append([out, str(job.log[0])] if name == "gaits" else out)
     return write_plan(R, dict(sorted(chains.items())),
                       {k: sorted(v) for k, v in products.items() if v}, study_chains())
 
 
-def start_progress(jobs, interval):
-    """Plan, then report every ``interval`` s (0: no progress lines) through Snakemake's log."""
+def start_progress(jobs, interval, needrun=None):
+    """Plan (``needrun``: the jobs of ``jobs`` to run), then report every ``interval`` s (0: no
+    progress lines) through Snakemake's log."""
     from snakemake.logging import logger
     from reflexlib.search.progress import Reporter
     try:
-        write_study_plan(jobs)
+        write_study_plan(jobs, needrun)
     except OSError as e:            # the plan only serves the progress lines: the run goes on
         logger.warning(f"study plan not written ({e}); the progress counts only the chains found")
     if not interval:
