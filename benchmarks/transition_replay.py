@@ -46,9 +46,9 @@ def settings_of(chain: str):
     return condition(load_config(root=ROOT), "normal").chain_settings(int(seed), direction)
 
 
-def checkout(chain: str, commit: str, out: Path) -> None:
+def checkout(chain: str, commit: str, out: Path, condition: str = "normal") -> None:
     """The chain folder's committed files at ``commit``, written under ``out``."""
-    prefix = f"results/normal/chains/{chain}/"
+    prefix = f"results/{condition}/chains/{chain}/"
     names = subprocess.run(["git", "ls-tree", "-r", "--name-only", commit, prefix], cwd=ROOT,
                            check=True, capture_output=True, text=True).stdout.split()
     for name in names:

@@ -424,7 +424,7 @@ def test_the_progress_counts_only_the_products_a_run_makes(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     plan = json.loads((repo / "results" / "published" / PLAN).read_text())
     assert set(plan["products"]) == {"notebooks", "report"}, plan["products"]
-    assert plan["products"]["notebooks"] == ["results/published/notebooks/04_cot.ipynb"]
+    assert plan["products"]["notebooks"] == ["notebooks/04_cot.ipynb"]          # under the results folder
     assert "report 1/1" in r.stdout + r.stderr and "gait tables" not in r.stdout + r.stderr
 
 
