@@ -49,7 +49,9 @@ DEPARTURES = (
               "the published chains' first walkers lie closer to their start than σ0 = 0.1 allows "
               "(an rms deviation of 0.016–0.026 at |m| = 1, against 0.045 at σ0 = 0.1: σ0 ≈ "
               "0.035–0.06); of the values run, 0.045 brings the mean f of the first 50 generations "
-              "closest to the published chains'"),
+              "closest to the published chains'; at the later targets' resets too, the published "
+              "mean f rises about as ours does at 0.045 (median 3,471 against 3,882 over the 5 "
+              "generations after a reset), not as at 0.1 (5,700, with almost no walker)"),
     Departure("other_cost", "alpha_t", 0.0, "docs/known_differences.md",
               "with the torso term kept the published walkers score against the start gait as the "
               "normal condition's do; without it about 450 worse than the start gait itself, which "
