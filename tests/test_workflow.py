@@ -504,6 +504,36 @@ def test_a_fresh_clone_plans_the_work_not_done_whatever_ran_first(tmp_path):
     assert counts == {} and "Nothing to be done" in out, counts
 
 
+@pytest.mark.workflow
+def test_a_clone_where_a_job_ran_still_plans_the_study_left(tmp_path):
+    """Once a job has run in a clone, Snakemake's records are there and the files keep their
+    dates. Here the normal profile's dry run first (the committed run's dates), then the published
+    run's Fig 10 notebook and report for real: the README's main command must still plan the
+    unfinished chains and what follows from them, not "Nothing to be done" because the committed
+    normal run's snapshot is newer than config.yaml; and the normal profile still plans nothing."""
+    repo = clone_of_the_study(tmp_path, "ran")
+    committed = repo / "results" / "config.json"
+    if not committed.exists() or json.loads(committed.read_text()).get("run") != ["normal"]:
+        pytest.skip("the default run in git is not the normal condition's alone (profiles/normal.yaml)")
+    if not (tmp_path / "ran" / "shared" / "data" / "published").exists():
+        pytest.skip("the paper's files are not here: the published profile needs them")
+    normal = ("--configfile", "profiles/normal.yaml")
+    counts, out = dry_run(repo, *normal)
+    assert counts == {}, counts
+    r = subprocess.run(SNAKEMAKE + ["--cores", "2", "--configfile", "profiles/published.yaml",
+                                    "--forcerun", "nb_cot"], cwd=repo, capture_output=True, text=True,
+                       timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    counts, out = dry_run(repo)
+    unfinished = sorted(os.path.relpath(p.parent / "summary.json", repo)
+                        for p in (repo / "results").glob("*/chains/*/settings.json")
+                        if not (p.parent / "summary.json").exists())
+    assert sorted(o for rule, o in planned_jobs(out) if rule == "chain") == unfinished, counts
+    assert counts.get("config_snapshot") == 1 and counts.get("report") == 1, counts
+    counts, out = dry_run(repo, *normal)
+    assert counts == {} and "Nothing to be done" in out, counts
+
+
 #: a study as small as the chain rule allows: one dataset, one target per chain, 2 × 8 short trials
 TINY_STUDY = """\
 run: [normal]

@@ -11,7 +11,10 @@ config files; not the files of other runs beside it, e.g. a study's checkpoints)
 last commit that changed it, so that code committed with its results is older than they are. (A
 file of the run is dated by the run, not by itself: a notebook rerun writes again tables with the
 same bytes, which git does not commit again.) It does so whatever config the clone is planned
-with, so that what a clone plans does not depend on which command ran in it first.
+with, so that what a clone plans does not depend on which command ran in it first. (Once a job
+has run there, Snakemake's records exist and the files keep their dates; a config that differs
+from a run's snapshot is still compared, below, on every run: the snapshot's own job may have no
+record, and Snakemake would not see the change.)
 
 A real change still reruns what it should: a file edited after the checkout keeps its new date,
 and a script, notebook or config file committed after the run stays newer than it. Snakemake
@@ -119,6 +122,39 @@ def _remade(paths, run: str, conditions: set[str]) -> set[str]:
     return out
 
 
+def _date_stale(root: Path, run: str, cfg: Path, config: dict) -> int:
+    """Once Snakemake has run in the checkout (its records there, the files dated): where
+    ``config`` differs from the run's snapshot ``cfg``, date the snapshot and the committed
+    products of the conditions whose settings changed to :data:`OLD`, as on the first run. The
+    snapshot's job may have no record here (another run's job ran first), and Snakemake would not
+    see the change; once the snapshot is made again with ``config``, nothing differs and no file
+    is dated. A config equal to a snapshot still dated :data:`OLD` (dated so by a run with another
+    config that made nothing, a dry run) gives the run's files so dated their run's date again.
+    Returns the number of files dated."""
+    try:
+        committed = json.loads(cfg.read_text())
+        changed = config_changes(committed, json.loads(json.dumps(config)))
+        if not changed and cfg.stat().st_mtime != OLD:
+            return 0
+        tracked = set(_git(root, "ls-files", "-z", "--", run).split("\0")) - {""}
+        run_time = int(_git(root, "log", "-1", "--format=%ct", "--", run).strip()) + 1
+    except (OSError, subprocess.CalledProcessError, ValueError):
+        return 0
+    if changed:
+        conditions = set(committed.get("conditions", {})) | set(config.get("conditions", {}))
+        dates = {p: OLD for p in _remade(tracked, run, stale_conditions(changed, conditions))
+                 | {f"{run}/config.json"}}
+    else:
+        dates = {p: run_time for p in tracked if (root / p).is_file() and (root / p).stat().st_mtime == OLD}
+    n = 0
+    for path, t in sorted(dates.items()):
+        f = root / path
+        if f.is_file() and not f.is_symlink():
+            os.utime(f, (t, t))
+            n += 1
+    return n
+
+
 def settle_checkout(root, results, config: dict, configfiles=()) -> int:
     """Date every clean committed file of the git checkout ``root``: those of the run (under
     ``results``) by the run's last commit plus one second, the others by their own last commit;
@@ -130,13 +166,15 @@ def settle_checkout(root, results, config: dict, configfiles=()) -> int:
     run: a config file committed after the run with the same settings for it (another
     condition's changed) does not make its snapshot again, as Snakemake's records, comparing
     contents, would not. Returns the number of files dated (0: nothing to do, or not a
-    checkout)."""
+    checkout). Once Snakemake has run there, only a config that differs from the snapshot dates
+    files (:func:`_date_stale`)."""
     root = Path(root).resolve()
     run = Path(os.path.relpath(Path(results).resolve(), root)).as_posix()
     cfg = root / run / "config.json"
-    if (_snakemake_ran(root) or run.startswith("..") or not cfg.is_file()
-            or not (root / ".git").exists()):
+    if run.startswith("..") or not cfg.is_file() or not (root / ".git").exists():
         return 0
+    if _snakemake_ran(root):
+        return _date_stale(root, run, cfg, config)
     try:
         committed = json.loads(cfg.read_text())
         dates = _dates(root, run)
