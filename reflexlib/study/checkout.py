@@ -122,35 +122,29 @@ def _remade(paths, run: str, conditions: set[str]) -> set[str]:
     return out
 
 
-def _date_stale(root: Path, run: str, cfg: Path, config: dict) -> int:
+def _date_stale(root: Path, run: str, cfg: Path, config: dict) -> int | None:
     """Once Snakemake has run in the checkout (its records there, the files dated): where
     ``config`` differs from the run's snapshot ``cfg``, date the snapshot and the committed
-    products of the conditions whose settings changed to :data:`OLD`, as on the first run. The
-    snapshot's job may have no record here (another run's job ran first), and Snakemake would not
-    see the change; once the snapshot is made again with ``config``, nothing differs and no file
-    is dated. A config equal to a snapshot still dated :data:`OLD` (dated so by a run with another
-    config that made nothing, a dry run) gives the run's files so dated their run's date again.
-    Returns the number of files dated."""
+    products of the conditions whose settings changed to :data:`OLD`, as on the first run, and
+    return the number of files dated. The snapshot's job may have no record here (another run's
+    job ran first), and Snakemake would not see the change; once the snapshot is made again with
+    ``config``, nothing differs and no file is dated (0). None: ``config`` equals a snapshot still
+    dated :data:`OLD` (by a run with another config that made nothing, a dry run), whose run's
+    files are then to be dated as in a fresh clone again."""
     try:
         committed = json.loads(cfg.read_text())
         changed = config_changes(committed, json.loads(json.dumps(config)))
-        if not changed and cfg.stat().st_mtime != OLD:
-            return 0
+        if not changed:
+            return None if cfg.stat().st_mtime == OLD else 0
         tracked = set(_git(root, "ls-files", "-z", "--", run).split("\0")) - {""}
-        run_time = int(_git(root, "log", "-1", "--format=%ct", "--", run).strip()) + 1
     except (OSError, subprocess.CalledProcessError, ValueError):
         return 0
-    if changed:
-        conditions = set(committed.get("conditions", {})) | set(config.get("conditions", {}))
-        dates = {p: OLD for p in _remade(tracked, run, stale_conditions(changed, conditions))
-                 | {f"{run}/config.json"}}
-    else:
-        dates = {p: run_time for p in tracked if (root / p).is_file() and (root / p).stat().st_mtime == OLD}
+    conditions = set(committed.get("conditions", {})) | set(config.get("conditions", {}))
     n = 0
-    for path, t in sorted(dates.items()):
+    for path in sorted(_remade(tracked, run, stale_conditions(changed, conditions)) | {f"{run}/config.json"}):
         f = root / path
         if f.is_file() and not f.is_symlink():
-            os.utime(f, (t, t))
+            os.utime(f, (OLD, OLD))
             n += 1
     return n
 
@@ -167,14 +161,15 @@ def settle_checkout(root, results, config: dict, configfiles=()) -> int:
     condition's changed) does not make its snapshot again, as Snakemake's records, comparing
     contents, would not. Returns the number of files dated (0: nothing to do, or not a
     checkout). Once Snakemake has run there, only a config that differs from the snapshot dates
-    files (:func:`_date_stale`)."""
+    files (:func:`_date_stale`), and one equal to a snapshot that was so dated dates the checkout
+    as above again."""
     root = Path(root).resolve()
     run = Path(os.path.relpath(Path(results).resolve(), root)).as_posix()
     cfg = root / run / "config.json"
     if run.startswith("..") or not cfg.is_file() or not (root / ".git").exists():
         return 0
-    if _snakemake_ran(root):
-        return _date_stale(root, run, cfg, config)
+    if _snakemake_ran(root) and (n := _date_stale(root, run, cfg, config)) is not None:
+        return n
     try:
         committed = json.loads(cfg.read_text())
         dates = _dates(root, run)
