@@ -62,6 +62,19 @@ def test_dry_run_of_the_full_study(snakemake):
 
 
 @pytest.mark.workflow
+def test_the_rehearsal_runs_the_four_conditions_at_smoke_size(snakemake, tmp_path):
+    """profiles/rehearsal.yaml after the smoke profile: a chain per direction of each of the four
+    conditions, their modulators and circuit gaits, Fig 18 and the report (docs/study.md)."""
+    r = snakemake("-n", "--cores", "2", "--configfile", "profiles/smoke.yaml", "profiles/rehearsal.yaml",
+                  "--config", f"results={tmp_path}/rehearsal")
+    assert r.returncode == 0, r.stderr[-3000:]
+    c = job_counts(r.stdout)
+    assert c["chain"] == 2 * 4 and c["modulator"] == 2 * 4 and c["nb_robustness"] == 1, c
+    for cond in ("short_body", "double_delay", "other_cost"):
+        assert f"{tmp_path}/rehearsal/{cond}/gaits/seed1_circuits.csv" in r.stdout, cond
+
+
+@pytest.mark.workflow
 def test_cluster_profile_dry_run(snakemake):
     pytest.importorskip("snakemake_executor_plugin_slurm")
     r = snakemake("--profile", "profiles/slurm", "-n")
