@@ -171,7 +171,7 @@ def test_bad_input():
 
 
 
-# ---- the gait cache follows the code; a bad entry is computed again (issue 11) --------------------
+# ---- the gait cache follows the code; a bad entry is computed again ------------------------------
 
 def test_gait_cache_key_follows_code_and_mujoco(tmp_path, monkeypatch):
     import mujoco

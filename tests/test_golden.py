@@ -1,4 +1,4 @@
-"""Golden bits: what the model computes, pinned as float.hex (issue 13, the refactor's guard).
+"""Golden bits: what the model computes, pinned as float.hex (the guard of every refactor).
 
 Each test recomputes one group of :data:`GOLDEN` (``tests/golden_bits.json``) and compares
 every value bit for bit: ``evaluate`` noise-free and noisy under three setups (and a fall and a

@@ -232,7 +232,7 @@ def test_bad_inputs():
     assert got.n_samples == 295
 
 
-# ---- bad modulator CSVs name the file, line, parameter and column (issue 11) ----------------------
+# ---- bad modulator CSVs name the file, line, parameter and column --------------------------------
 
 def _good_csv(tmp_path, degree=6):
     rng = np.random.default_rng(5)
@@ -283,7 +283,7 @@ def test_good_modulator_csv_reads_back_bit_identical(tmp_path):
     assert f2.read_bytes() == f.read_bytes()
 
 
-# ---- the speed span of a modulator's data: the fit's record beside the CSV (issue 14) ------------
+# ---- the speed span of a modulator's data: the fit's record beside the CSV ----------------------
 
 QUICK = Path(__file__).resolve().parents[1] / "results" / "quick"
 

@@ -1,5 +1,5 @@
 """The README's library example runs as written, from the repository root of a clone, and prints
-what its comments say (issue 14: examples that exist)."""
+what its comments say (examples that exist)."""
 import json
 import re
 import subprocess

@@ -291,7 +291,7 @@ def _told_without_injection(s, rs):
     return es.mean
 
 
-# ---- reruns, resumes, damaged folders, one writer (issue 11) ---------------------------------------
+# ---- reruns, resumes, damaged folders, one writer -------------------------------------------------
 
 class _StopAt:
     """A progress stream that interrupts the chain (as Ctrl-C would) once ``text`` is printed:
@@ -511,7 +511,7 @@ def test_bad_workers_leave_no_folder(tmp_path):
 
 
 def test_status_of_a_stopped_and_of_a_finished_chain(tmp_path, tiny_stopped, tiny_whole):
-    """`reflexlib status` reads where each chain stands from its files (issue 12's progress)."""
+    """`reflexlib status` reads where each chain stands from its files (the study's progress)."""
     from reflexlib.search import chain_status
     runs = tmp_path / "results" / "normal" / "chains"
     _copy(tiny_stopped[0], runs / "seed4_up")
