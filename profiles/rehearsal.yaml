@@ -3,7 +3,7 @@
 # published, the verdicts) at smoke size, before the paper-scale chains finish. Read after the
 # smoke profile, whose sizes it takes:
 #   snakemake --cores 2 --configfile profiles/smoke.yaml profiles/rehearsal.yaml
-# About 8 min on 2 cores beside the running study (2026-12-24). The short body's gait targets
+# 4 min 29 s on 2 cores beside the running study (2026-12-24). The short body's gait targets
 # lie inside the span its three generations reach (about 0.6-0.85 m/s).
 results: results/rehearsal
 run: [normal, short_body, double_delay, other_cost]
