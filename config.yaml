@@ -44,6 +44,8 @@ conditions:
                                # speeds its published logs fit (docs/short_body_target.md)
     gait_targets: [0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1]
     cot_range: [0.5, 1.1]
+    gait_start_target: 1.0008  # 0.8 x the protocol's 1.251, as its chain targets: at 1.251 its
+                               # gaits fall (docs/short_body_target.md, "The generated gaits' start target")
     substitution: false
 
   double_delay:                # Fig 18b: every sensory delay doubled; A up to 10^2 only

@@ -24,10 +24,10 @@ def conditions(**override):
 
 def test_the_default_config_departs_from_the_script_where_the_docs_say_and_only_there():
     deps = {(d.condition, d.setting): v for d, v in robustness.departures(conditions())}
-    assert deps == {("short_body", "target_scale"): 0.8, ("double_delay", "sigma0"): 0.045,
-                    ("other_cost", "alpha_t"): 1.0}
+    assert deps == {("short_body", "target_scale"): 0.8, ("short_body", "gait_start_target"): 1.0008,
+                    ("double_delay", "sigma0"): 0.045, ("other_cost", "alpha_t"): 1.0}
     # set back to the script's values, none is left
-    back = conditions(short_body={"target_scale": 1.0}, double_delay={"sigma0": 0.1},
+    back = conditions(short_body={"target_scale": 1.0, "gait_start_target": 1.251}, double_delay={"sigma0": 0.1},
                       other_cost={"cost": {"alpha_c": 2500, "alpha_v": 5, "alpha_t": 0}})
     assert robustness.departures(back) == []
     for d in robustness.DEPARTURES:      # each cites a page the clone has
@@ -40,6 +40,7 @@ def test_the_settings_table_names_what_each_condition_changes():
     assert t.loc["short_body", "body"] == "short" and t.loc["double_delay", "body"] == "normal"
     assert t.loc["double_delay", "delays"] == "8 4 2" and t.loc["other_cost", "delays"] == "4 2 1"
     assert t.loc["other_cost", "alpha_c"] == 2500 and t.loc["short_body", "alpha_c"] == 5000
+    assert t.loc["short_body", "gait_start_target"] == 1.0008 and t.loc["other_cost", "gait_start_target"] == 1.251
 
 
 def by_target_rows(name, dataset, targets, ours, published):

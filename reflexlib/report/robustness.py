@@ -20,11 +20,11 @@ __all__ = ["Departure", "DEPARTURES", "SETTING_COLUMNS", "settings_table", "depa
            "datasets_beside_published", "first_target_gaps", "DATASET_COLUMNS"]
 
 SETTING_COLUMNS = ["condition", "body", "delays", "alpha_c", "alpha_v", "alpha_t", "sigma0",
-                   "target_scale", "start"]
-"""What sets a condition's search apart (docs/protocol.md §1, "Fig 18"): the body, the sensory
-delays in control steps (SIMBICON, hip, knee and ankle circuits: docs/controller.md, "Time
-delays"), the cost weights (docs/objective.md), CMA-ES's first step σ0, the factor on the chain
-targets and the start vector."""
+                   "target_scale", "start", "gait_start_target"]
+"""What sets a condition apart (docs/protocol.md §1, §3, "Fig 18"): the body, the sensory delays
+in control steps (SIMBICON, hip, knee and ankle circuits: docs/controller.md, "Time delays"), the
+cost weights (docs/objective.md), CMA-ES's first step σ0, the factor on the chain targets, the
+start vector, and the target its generated gaits start from."""
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,11 @@ DEPARTURES = (
               "at the logged targets the published search logs are impossible under the cost (a CoT "
               "below the basal rate); at 0.8 × them the first generation holds walkers at the "
               "published f, and 0.8 is the body's own scale"),
+    Departure("short_body", "gait_start_target", 1.251, "docs/short_body_target.md",
+              "0.8 × the protocol's 1.251, as its chain targets: 1.251 is about the normal reference "
+              "gait's speed, the short body's walks at 0.93 m/s, and from 1.251 a provisional "
+              "short-body modulator's gaits fell at every target and retry where from 1.0008 they "
+              "all walked"),
     Departure("double_delay", "sigma0", 0.1, "docs/sigma0_double_delay.md",
               "the published chains' first walkers lie closer to their start than σ0 = 0.1 allows "
               "(an rms deviation of 0.016–0.026 at |m| = 1, against 0.045 at σ0 = 0.1: σ0 ≈ "
@@ -70,6 +75,8 @@ def _value(cond, setting: str):
         return float(getattr(cond, setting))
     if setting == "start":
         return s.start
+    if setting == "gait_start_target":
+        return float(cond.protocol.start_target)
     return float(getattr(s, setting))
 
 

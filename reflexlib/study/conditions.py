@@ -286,7 +286,9 @@ def condition(config: dict, name: str, replaced=None, record=None) -> Condition:
         setup = preset.replace(start=start)
     except ValueError as e:
         raise ValueError(f"conditions.{name}: {e}") from None
-    gp = config.get("gait_protocol", {})
+    gp = dict(config.get("gait_protocol", {}))
+    if "gait_start_target" in c:        # the condition's own (the short body's: 0.8 × 1.251)
+        gp["start_target"] = float(c["gait_start_target"])
     given = {float(a): str(p) for a, p in c["modulators"].items()} if c.get("modulators") else None
     A = tuple(sorted(given)) if given else tuple(float(a) for a in c["A"])
     if 1.0 not in A:

@@ -242,6 +242,14 @@ $defs:
           logs are compared at the unscaled target. No default is filled in, so that a condition
           without it validates to the same config as before the key existed (a committed run's
           config.json, reflexlib.study.checkout)
+      gait_start_target:
+        type: number
+        exclusiveMinimum: 0
+        description: >
+          m/s, the target while this condition's generated gaits walk on the reference gait, in
+          place of gait_protocol.start_target (absent: that; the short body: 1.0008, 0.8 × 1.251,
+          docs/short_body_target.md "The generated gaits' start target"). No default is filled in,
+          as for target_scale
       generations: {type: integer, minimum: 1, default: 300}
       popsize: {type: integer, minimum: 3, default: 20, description: "CMA-ES λ (reflexlib.search.MIN_POPSIZE)"}
       mu: {type: integer, minimum: 1, default: 10}
