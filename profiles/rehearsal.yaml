@@ -4,7 +4,7 @@
 # smoke profile, whose sizes it takes:
 #   snakemake --cores 2 --configfile profiles/smoke.yaml profiles/rehearsal.yaml
 # 4 min 29 s on 2 cores beside the running study (2026-12-24). The short body's gait targets
-# lie inside the span its three generations reach (about 0.6-0.85 m/s).
+# lie inside the span its three generations reach (about 0.6-0.85 m/s); 8 of its 20 gaits walk.
 results: results/rehearsal
 run: [normal, short_body, double_delay, other_cost]
 conditions:
