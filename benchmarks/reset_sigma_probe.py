@@ -25,9 +25,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import pickle
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -37,11 +35,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from reflexlib.physics.trial import evaluate  # noqa: E402
-from reflexlib.search import ask_in_bounds, carry_over, noise_seed, run_chain  # noqa: E402
+from reflexlib.search import ask_in_bounds, carry_over, noise_seed  # noqa: E402
 from reflexlib.search.sampler import _es_seed  # noqa: E402
 from reflexlib.study import load_condition, load_config  # noqa: E402
 from reflexlib.study.paths import resolve  # noqa: E402
-from transition_replay import _StopAtTargetEnd, checkout  # noqa: E402
+from transition_replay import replay_to_target_end  # noqa: E402
 
 CONDITION = "double_delay"
 #: chain folder @ commit: a committed checkpoint in the last generations of a target (found with
@@ -86,17 +84,8 @@ def probe(spec: str, cond, gens, generations: int, sigmas) -> list[dict]:
     dataset = next((r.dataset for r in cond.replaced if (r.seed, r.chain) == (int(seed), chain)), int(seed))
     S = cond.chain_settings(int(seed), chain)
     log = pd.read_csv(ROOT / f"results/{cond.name}/chains/{folder}/convergence.csv")
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / folder
-        checkout(folder, commit, out, cond.name)
-        k, gen0 = (lambda s: (s["k"], s["gen"]))(pickle.loads((out / "checkpoint.pkl").read_bytes()))
-        old_v, new_v = S.targets[k], S.targets[k + 1]
-        try:
-            run_chain(S, out, workers=1, stream=_StopAtTargetEnd(old_v, S.generations))
-        except KeyboardInterrupt:
-            pass
-        state = pickle.loads((out / "checkpoint.pkl").read_bytes())
-    assert (state["k"], state["gen"]) == (k, S.generations), (state["k"], state["gen"])
+    state, k, gen0 = replay_to_target_end(S, folder, commit, cond.name)
+    old_v, new_v = S.targets[k], S.targets[k + 1]
     mine = pd.DataFrame(state["convergence"])
     sel = lambda d, v: d[np.isclose(d.target, v)]          # noqa: E731
     replay_equal = bool(np.array_equal(sel(mine, old_v).best_f.to_numpy()[gen0:],

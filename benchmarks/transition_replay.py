@@ -72,6 +72,24 @@ class _StopAtTargetEnd:
         pass
 
 
+def replay_to_target_end(S, chain: str, commit: str, condition: str = "normal") -> tuple[dict, int, int]:
+    """The chain folder ``chain`` of ``condition`` as committed at ``commit``, run in a scratch
+    folder (settings ``S``) to the end of the target its checkpoint is in: (the state then, that
+    target's index k, the checkpoint's generation gen0)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / chain
+        checkout(chain, commit, out, condition)
+        start = pickle.loads((out / "checkpoint.pkl").read_bytes())
+        k, gen0 = start["k"], start["gen"]
+        try:
+            run_chain(S, out, workers=1, stream=_StopAtTargetEnd(S.targets[k], S.generations))
+        except KeyboardInterrupt:
+            pass
+        state = pickle.loads((out / "checkpoint.pkl").read_bytes())
+    assert (state["k"], state["gen"]) == (k, S.generations), (state["k"], state["gen"])
+    return state, k, gen0
+
+
 def walkers(X, v, setup, seed, gen=0) -> dict:
     r = [evaluate(x, v, setup=setup, noise_seed=noise_seed(seed, v, gen, i)) for i, x in enumerate(X)]
     walked = [t.walked for t in r]
@@ -87,18 +105,8 @@ def main(argv=None):
     ap.add_argument("--json")
     a = ap.parse_args(argv)
     S = settings_of(a.chain)
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / a.chain
-        checkout(a.chain, a.commit, out)
-        start = pickle.loads((out / "checkpoint.pkl").read_bytes())
-        k, gen0 = start["k"], start["gen"]
-        old_v, new_v = S.targets[k], S.targets[k + 1]
-        try:
-            run_chain(S, out, workers=1, stream=_StopAtTargetEnd(old_v, S.generations))
-        except KeyboardInterrupt:
-            pass
-        state = pickle.loads((out / "checkpoint.pkl").read_bytes())
-    assert (state["k"], state["gen"]) == (k, S.generations), (state["k"], state["gen"])
+    state, k, gen0 = replay_to_target_end(S, a.chain, a.commit)
+    old_v, new_v = S.targets[k], S.targets[k + 1]
     # the replayed generations gen0 .. G-1 against the committed log's, bit for bit
     mine = pd.DataFrame(state["convergence"])
     ref = pd.read_csv(ROOT / f"results/normal/chains/{a.chain}/convergence.csv")
