@@ -399,7 +399,7 @@ def dry_run(repo: Path, *args) -> tuple[dict, str]:
 def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     """results/published is committed up to date: a fresh clone's dry run plans nothing
     (reflexlib.study.checkout), and a real change there (a script or a notebook edited, a config file)
-    still reruns its jobs."""
+    still reruns its jobs, with what they read that git does not hold."""
     repo = fresh_clone(tmp_path)
     published = ("--configfile", "profiles/published.yaml")
 
@@ -422,6 +422,9 @@ def test_a_fresh_clone_of_the_committed_published_run_plans_no_job(tmp_path):
     counts, out = dry_run(repo, *published)
     assert counts.get("config_snapshot") == 1 and counts.get("nb_cot") == 1, counts
     assert "transitions" not in counts and "gaits" not in counts, counts
+    # notebooks 03 and 05 run again, and git holds only the summaries of the runs they plot: the
+    # traces are made again first (not requested while those notebooks are up to date, above)
+    assert counts.get("figure_traces") == 1 and counts.get("nb_gaits") == 1, counts
 
 
 @pytest.mark.workflow
@@ -482,7 +485,8 @@ def test_a_fresh_clone_plans_the_work_not_done_whatever_ran_first(tmp_path):
     profiles/normal.yaml) and the robustness chains as far as they ran. A fresh clone's dry run
     of the README's main command (config.yaml), run first, plans the unfinished chains and what
     follows from them, and nothing the normal condition has done: no normal chain, merge,
-    modulator, gait table, figure trace or transition table (Snakemake has no records in a clone:
+    modulator, gait table or transition table, only the traced runs of notebooks 03 and 05, which
+    git does not hold (Snakemake has no records in a clone:
     the dates of reflexlib.study.checkout decide; the fits and the notebooks read the chains' parts,
     not the merged working copy, which is not committed and which nothing in the plan needs). The
     same command after the normal and the published profiles ran first plans the same jobs, and
@@ -500,7 +504,10 @@ def test_a_fresh_clone_plans_the_work_not_done_whatever_ran_first(tmp_path):
     chains = sorted(o for r, o in plan if r == "chain")
     assert chains == unfinished and not any(c.startswith("results/normal/") for c in chains), chains
     normal = sorted(o for r, o in plan if o and o.startswith("results/normal/"))
-    assert normal == [] and "dataset" not in counts, (normal, counts)     # no merge either
+    # but the traced runs of notebooks 03 and 05, which git does not hold (the notebooks run again)
+    traces = sorted(os.path.relpath(p, first) for p in
+                    (first / "results" / "normal" / "figure_runs").glob("dataset*/summary.csv"))
+    assert traces and normal == traces and "dataset" not in counts, (normal, counts)   # no merge either
     assert counts.get("config_snapshot") == 1 and counts.get("report") == 1, counts
     assert "Code has changed" not in out, out[-3000:]
 

@@ -171,6 +171,14 @@ def figure_run_summaries(wildcards=None):
     return [f"{R}/{FIG}/figure_runs/dataset{s}/summary.csv" for s in seeds(FIG)]
 
 
+def figure_run_traces(wildcards=None):
+    """Every dataset's traces of those runs (Parquet, one per run): what notebooks 03 and 05 plot.
+    Git holds only the summaries (the traces are tens of MB a dataset), so a fresh clone makes
+    them again before it draws those figures (docs/workflow.md, "A fresh clone")."""
+    return [f"{R}/{FIG}/figure_runs/dataset{s}/{n}.parquet" for s in seeds(FIG)
+            for n in run_names(config["figures"])]
+
+
 def get_inputs_json(wildcards, input):
     """A rule's named inputs as JSON {name: path or [paths]}: the paths a notebook reads, passed
     as its papermill parameter inputs_json (notebooks build no path patterns of their own)."""

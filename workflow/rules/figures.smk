@@ -152,6 +152,7 @@ rule nb_gaits:
         notebook=notebook("03_gaits"),
         cfg=f"{R}/config.json",
         runs=figure_run_summaries,
+        traces=figure_run_traces,
     output:
         nb=f"{NB}/03_gaits.ipynb",
         fig7=shown(f"{FIGS}/fig07_snapshots.png", "fig07", GAITS),
@@ -199,6 +200,7 @@ rule nb_circuits:
                          for fam in families(FIG) if fam != "A"],
         mods=lambda w: [get_modulator(FIG, seeds(FIG)[0], a) for a in A_values(FIG)],
         runs=figure_run_summaries,
+        traces=figure_run_traces,
     output:
         nb=f"{NB}/05_circuits.ipynb",
         fig11=shown(f"{FIGS}/fig11_substitution.png", "fig11", CIRCUITS),
