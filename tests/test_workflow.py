@@ -289,6 +289,29 @@ def test_smoke_run_end_to_end(smoke_study):
     assert man["durations_s"]
 
 
+@pytest.mark.workflow
+def test_fig8_without_human_data_is_drawn_without_R(smoke_study, tmp_path):
+    """Notebook 03 on the smoke study's traced runs, with the human gait data missing (a copy
+    without ../shared): it runs through, Fig 8 is drawn from the model's cycles alone and every R
+    of its table is empty, rather than stopping on the empty table of R."""
+    cfg = json.loads((smoke_study.results / "config.json").read_text())
+    cfg["human_data"] = str(tmp_path / "no_such_gait_data.xls")
+    (tmp_path / "config.json").write_text(json.dumps(cfg))
+    runs = smoke_study.results / cfg["figure_condition"] / "figure_runs"
+    inputs = {"cfg": str(tmp_path / "config.json"),
+              "runs": [str(runs / f"dataset{s}" / "summary.csv") for s in cfg["conditions"][cfg["figure_condition"]]["seeds"]]}
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, "-m", "papermill", str(ROOT / "notebooks" / "03_gaits.ipynb"),
+                        str(tmp_path / "03_gaits.ipynb"), "-k", "python3", "-p", "results", str(out),
+                        "-p", "config_json", inputs["cfg"], "-p", "inputs_json", json.dumps(inputs),
+                        "-p", "root", str(smoke_study.repo), "--no-progress-bar"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    table = pd.read_csv(out / "tables" / "fig08_correlation.csv")
+    assert len(table) and table["R"].isna().all(), table
+    assert (out / "figures" / "fig08_gait_cycle.png").stat().st_size > 5000
+
+
 def test_notebooks_are_stored_without_outputs():
     for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
         d = json.loads(nb.read_text())
