@@ -27,8 +27,8 @@ import pandas as pd
 
 from ..study import format_A
 
-__all__ = ["Context", "Claim", "CLAIMS", "PAPER_DATASETS", "PAPER_VARIANTS", "VERDICTS", "verdicts",
-           "mean_std", "protocol_note", "leave_one_out_verdicts", "survival"]
+__all__ = ["Context", "Claim", "CLAIMS", "PAPER_DATASETS", "PAPER_SUBSTITUTION", "PAPER_VARIANTS", "VERDICTS",
+           "verdicts", "mean_std", "protocol_note", "leave_one_out_verdicts", "survival"]
 
 REPRODUCED, PARTLY, NOT_REPRODUCED = "reproduced", "partly", "not reproduced"
 NOT_TESTABLE, NOT_APPLICABLE = "not testable", "not applicable"
@@ -68,7 +68,11 @@ PAPER_COT = (0.44, 0.57)
 PAPER_REL_A = {10.0: (0.99685, 0.00180), 100.0: (0.99493, 0.00162), 1e4: (0.99283, 0.00243),
                1e6: (0.99105, 0.00286)}
 """Fig 10: relative ∫CoT (ratio of integrals) mean ± std, n = 3."""
-PAPER_TOP = {"G_HFL": 0.0112, "l_off_HAM": 0.0089, "theta_ref": 0.0071}
+PAPER_SUBSTITUTION = {"G_HFL": (0.0112, 0.0065), "l_off_HAM": (0.0089, 0.0040), "theta_ref": (0.0071, 0.0048),
+                      "l_off_HFL": (0.0036, 0.0022), "kp_SP_HFL": (0.0032, 0.0016), "d_SP": (0.0028, 0.0014),
+                      "q_VAS": (0.0027, 0.0018)}
+"""Fig 12: Δ|∫CoT| mean ± std (n = 3) of the paper's seven largest single-parameter substitutions."""
+PAPER_TOP = {k: m for k, (m, _) in PAPER_SUBSTITUTION.items() if m > 0.005}
 """Fig 12: the only parameters whose substitution moves ∫CoT by more than 0.5% (n = 3)."""
 PAPER_VARIANTS = {
     "normal": dict(circuit1=(0.99627, 0.00655), circuit2=(0.99103, 0.00652),
