@@ -1,5 +1,7 @@
 """reflexlib.report.claims: verdicts from small hand-made tables. The paper's own numbers, put in our
 tables' shape, must reproduce every claim (the tolerances accept the paper); broken ones must not."""
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -295,3 +297,41 @@ def test_a_parameter_whose_fits_miss_the_core_range_is_left_out_there():
     v = by_key(verdicts(t))
     assert v.loc["top_parameters", "verdict"] == REPRODUCED
     assert "1 value(s) over a range narrower than 0.8–1.5 m/s left out" in v.loc["top_parameters", "why"]
+
+
+def _doc_section(title: str) -> str:
+    """The text of one section of docs/published_numbers.md (its heading starts with ``title``)."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "published_numbers.md").read_text()
+    part = text.split("\n## " + title, 1)[1]
+    return part.split("\n## ", 1)[0]
+
+
+def _mean_std(cell: str, scale: float = 1.0) -> tuple:
+    m, s = (float(x.strip().rstrip("%")) * scale for x in cell.split("±"))
+    return m, s
+
+
+def _table_rows(section: str) -> list[list[str]]:
+    """The body rows of the first Markdown table of ``section``, as lists of cells."""
+    rows = [ln for ln in section.splitlines() if ln.startswith("|")]
+    return [[c.strip() for c in ln.strip("|").split("|")] for ln in rows[2:]]
+
+
+def test_the_papers_numbers_drawn_beside_ours_are_those_of_the_docs():
+    """The paper's numbers that the figures mark over our bars and the verdicts compare with
+    (Figs 10, 12, 14 and 18) are those of docs/published_numbers.md, value for value."""
+    powers = {"10": 10.0, "10²": 100.0, "10⁴": 1e4, "10⁶": 1e6}
+    fig10 = {powers[r[0]]: _mean_std(r[1]) for r in _table_rows(_doc_section("Fig 10"))}
+    assert fig10 == claims.PAPER_REL_A
+    fig12 = {r[0]: _mean_std(r[1], 0.01) for r in _table_rows(_doc_section("Fig 12"))
+             if "±" in r[1]}
+    assert set(fig12) == set(claims.PAPER_SUBSTITUTION)
+    for p, (m, s) in claims.PAPER_SUBSTITUTION.items():
+        assert fig12[p] == pytest.approx((m, s), abs=1e-12), p
+    assert set(claims.PAPER_TOP) == {"G_HFL", "l_off_HAM", "theta_ref"}
+    names = {"normal": "normal", "short body": "short_body", "doubled delay": "double_delay",
+             "other cost": "other_cost"}
+    keys = ("circuit1", "circuit2", "circuits12", "all")
+    fig14 = {names[r[0].split(" (")[0]]: dict(zip(keys, map(_mean_std, r[1:])))
+             for r in _table_rows(_doc_section("Fig 14 and Fig 18"))}
+    assert fig14 == claims.PAPER_VARIANTS
