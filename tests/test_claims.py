@@ -301,7 +301,7 @@ def test_a_parameter_whose_fits_miss_the_core_range_is_left_out_there():
 
 def _doc_section(title: str) -> str:
     """The text of one section of docs/published_numbers.md (its heading starts with ``title``)."""
-    text = (Path(__file__).resolve().parents[1] / "docs" / "published_numbers.md").read_text()
+    text = (Path(__file__).resolve().parents[1] / "docs/published_numbers.md").read_text()
     part = text.split("\n## " + title, 1)[1]
     return part.split("\n## ", 1)[0]
 
