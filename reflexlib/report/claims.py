@@ -28,7 +28,7 @@ import pandas as pd
 from ..study import format_A
 
 __all__ = ["Context", "Claim", "CLAIMS", "PAPER_DATASETS", "PAPER_SUBSTITUTION", "PAPER_VARIANTS", "VERDICTS",
-           "verdicts", "mean_std", "protocol_note", "leave_one_out_verdicts", "survival"]
+           "verdicts", "covering", "mean_std", "protocol_note", "leave_one_out_verdicts", "survival"]
 
 REPRODUCED, PARTLY, NOT_REPRODUCED = "reproduced", "partly", "not reproduced"
 NOT_TESTABLE, NOT_APPLICABLE = "not testable", "not applicable"
@@ -444,7 +444,7 @@ def _range_why(t) -> str | None:
             f"{CORE_RANGE[0]:g}–{CORE_RANGE[1]:g}): the size of a change depends on the range")
 
 
-def _covering(row: pd.Series, prefix: str) -> np.ndarray:
+def covering(row: pd.Series, prefix: str) -> np.ndarray:
     """The row's per-dataset values, NaN where that dataset's fit range (``v_min_dataset{d}``,
     ``v_max_dataset{d}``) does not cover CORE_RANGE: a size over a narrower range is not the
     paper's (Fig 12, where a substituted parameter's gaits fall at some targets)."""
@@ -517,7 +517,7 @@ def check_top_parameters(tables, ctx):
     t, out = _figure_table(tables, ctx, "fig12_substitution_ranking")
     if t is None:
         return out
-    values = {r["param"]: _covering(r, "delta_dataset") for _, r in t.iterrows()}
+    values = {r["param"]: covering(r, "delta_dataset") for _, r in t.iterrows()}
     narrow = sum(int(np.isfinite(_per_dataset(r, "delta_dataset")).sum() - np.isfinite(values[r["param"]]).sum())
                  for _, r in t.iterrows())
     stats = {p: s for p, s in ((p, mean_std(v)) for p, v in values.items()) if s[2] > 0}

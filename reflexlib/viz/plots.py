@@ -141,10 +141,12 @@ def fmt_num(x, nd: int = 3) -> str:
 
 def bars(ax, labels, means, stds=None, points=None, colors=None, *, baseline: float | None = None,
          width: float = 0.7, positions=None, value_fmt: str | None = "{:.4f}",
-         missing: str = "n/a") -> None:
+         missing: str = "n/a", crossed=None) -> None:
     """Bars of ``means`` ± ``stds`` with the per-dataset values as dots (``points``: a list of
     arrays, one per bar). NaN bars are drawn as an empty outline marked ``missing``.
-    ``baseline``: bars start there (e.g. 1 for relative ∫CoT) and a line marks it."""
+    ``baseline``: bars start there (e.g. 1 for relative ∫CoT) and a line marks it. ``crossed``:
+    per bar, a boolean array beside its ``points``; those dots get a cross (e.g. the values a
+    verdict leaves out)."""
     n = len(labels)
     x = np.arange(n) if positions is None else np.asarray(positions, float)
     means = np.asarray(means, float)
@@ -166,11 +168,17 @@ def bars(ax, labels, means, stds=None, points=None, colors=None, *, baseline: fl
                         ha="center", fontsize=7, color="0.4")
         if points is not None and i < len(points):
             p = np.asarray(points[i], float)
-            p = p[np.isfinite(p)]
+            finite = np.isfinite(p)
+            cross = (np.zeros(p.size, bool) if crossed is None or i >= len(crossed)
+                     else np.asarray(crossed[i], bool))[finite]
+            p = p[finite]
             if p.size:
                 jitter = np.linspace(-0.12, 0.12, p.size) if p.size > 1 else np.zeros(1)
                 ax.plot(x[i] + jitter * width, p, "o", ms=3.5, mfc="white", mec="k", mew=0.7,
                         zorder=5)
+                if cross.any():
+                    ax.plot(x[i] + jitter[cross] * width, p[cross], "x", ms=3.5, color="k", mew=0.8,
+                            zorder=6)
     if baseline is not None:
         ax.axhline(baseline, color="k", lw=0.6)
         if not np.isfinite(means).any():
