@@ -6,7 +6,9 @@ code changed). A clone has no records, and every file in it dates from the check
 order: ``workflow/scripts/`` is written after ``results/``, so every script looks newer than the
 results it made ("Code has changed since last execution"), and a run's inputs newer than some of
 its outputs. :func:`settle_checkout` gives the files of the run (its ``results`` folder) the age
-of the run's last commit plus one second, and every other committed file (scripts, notebooks,
+of the run's last commit plus one second (of its products: a study's progress committed in the
+folder, or a run in a folder of it, does not make a notebook committed before them older than the
+run's figures), and every other committed file (scripts, notebooks,
 config files; not the files of other runs beside it, e.g. a study's checkpoints) the age of the
 last commit that changed it, so that code committed with its results is older than they are. (A
 file of the run is dated by the run, not by itself: a notebook rerun writes again tables with the
@@ -40,11 +42,15 @@ from pathlib import Path
 
 from ..environment import git
 
-__all__ = ["commit_times", "config_changes", "settle_checkout", "stale_conditions", "OLD", "PRODUCTS"]
+__all__ = ["commit_times", "config_changes", "settle_checkout", "stale_conditions", "OLD", "PRODUCTS", "PROGRESS"]
 
 #: The date given to a file to be made again: one second after the epoch, not 0, which
 #: Snakemake's dates check reads as no date (snakemake/dag.py, ``if output_mintime_``).
 OLD = 1
+#: A study's progress in a run's folder, as committed while its chains run (glob patterns under
+#: the folder): checkpoints, convergence and chain logs, the study's log and plan, the chains'
+#: benchmarks. Their commits do not date the run's products (:func:`_run_time`).
+PROGRESS = ("*/chains/**", "logs/chain_*", "logs/study.log", "logs/study_plan.json", "benchmarks/chain_*")
 #: Config keys only the notebooks and the report read (through ``config.json``): a change of
 #: them remakes the snapshot alone.
 NOTEBOOK_KEYS = frozenset({"run", "figure_condition", "human_data", "results"})
@@ -95,6 +101,18 @@ def _snakemake_ran(root: Path) -> bool:
     return meta.is_dir() and any(meta.iterdir())
 
 
+def _run_time(root: Path, run: str, tracked) -> int:
+    """The time of the run's last commit of its products: not of a study's progress in it
+    (:data:`PROGRESS`), nor of another run in a folder of it (one with its own ``config.json``),
+    which commit while a notebook or script committed after the run stays newer than the run's
+    figures. A run that has committed nothing else is dated by those commits."""
+    nested = {p[:-len("/config.json")] for p in tracked
+              if p.startswith(run + "/") and p.endswith("/config.json") and p != f"{run}/config.json"}
+    excluded = [f":(exclude,glob){run}/{g}" for g in PROGRESS] + [f":(exclude){d}" for d in sorted(nested)]
+    t = _git(root, "log", "-1", "--format=%ct", "--", run, *excluded).strip()
+    return int(t or _git(root, "log", "-1", "--format=%ct", "--", run).strip())
+
+
 def _dates(root: Path, run: str) -> dict[str, int]:
     """{clean committed file: its date}: the run's files (under ``run``) the run's last commit
     plus one second, the others their own last commit; other runs' files beside it left out."""
@@ -102,7 +120,7 @@ def _dates(root: Path, run: str) -> dict[str, int]:
     dirty = {line[3:] for line in _git(root, "status", "--porcelain", "--untracked-files=no")
              .splitlines()}
     times = commit_times(root)
-    run_time = int(_git(root, "log", "-1", "--format=%ct", "--", run).strip()) + 1
+    run_time = _run_time(root, run, tracked) + 1
     others = run.split("/")[0] + "/"     # the folder of every run: other runs keep their dates
     out = {}
     for path in tracked - dirty:
