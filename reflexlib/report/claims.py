@@ -28,7 +28,8 @@ import pandas as pd
 from ..study import format_A
 
 __all__ = ["Context", "Claim", "CLAIMS", "PAPER_DATASETS", "PAPER_SUBSTITUTION", "PAPER_VARIANTS", "VERDICTS",
-           "verdicts", "covering", "mean_std", "protocol_note", "leave_one_out_verdicts", "survival"]
+           "verdicts", "covering", "substitution_sizes", "mean_std", "protocol_note", "leave_one_out_verdicts",
+           "survival"]
 
 REPRODUCED, PARTLY, NOT_REPRODUCED = "reproduced", "partly", "not reproduced"
 NOT_TESTABLE, NOT_APPLICABLE = "not testable", "not applicable"
@@ -513,17 +514,25 @@ def check_rel_Amax(tables, ctx):
     return ours, n, NOT_REPRODUCED, "not lower than A = 1"
 
 
-def check_top_parameters(tables, ctx):
-    t, out = _figure_table(tables, ctx, "fig12_substitution_ranking")
-    if t is None:
-        return out
+def substitution_sizes(t: pd.DataFrame) -> tuple[dict, int]:
+    """Fig 12's sizes as the verdict takes them: {param: (mean, std, n)} over each parameter's
+    values whose fit covers CORE_RANGE (:func:`covering`), n > 0 only, the largest mean first;
+    and how many finite values were left out for a narrower range."""
     values = {r["param"]: covering(r, "delta_dataset") for _, r in t.iterrows()}
     narrow = sum(int(np.isfinite(_per_dataset(r, "delta_dataset")).sum() - np.isfinite(values[r["param"]]).sum())
                  for _, r in t.iterrows())
     stats = {p: s for p, s in ((p, mean_std(v)) for p, v in values.items()) if s[2] > 0}
+    return {p: stats[p] for p in sorted(stats, key=lambda p: -stats[p][0])}, narrow
+
+
+def check_top_parameters(tables, ctx):
+    t, out = _figure_table(tables, ctx, "fig12_substitution_ranking")
+    if t is None:
+        return out
+    stats, narrow = substitution_sizes(t)
     if not stats:
         return "—", 0, NOT_TESTABLE, (_range_why(t) if narrow else "n = 0: no Δ|∫CoT| for any parameter")
-    order = sorted(stats, key=lambda p: -stats[p][0])
+    order = list(stats)
     above = [p for p in order if stats[p][0] > DELTA_THRESHOLD]
     show = (above if above else order)[:5]
     more = len(above) - len(show)
