@@ -88,6 +88,14 @@ def test_mean_std_is_ddof0_over_finite_values():
     assert mean_std([np.nan])[2] == 0
 
 
+def test_paper_marks_keep_the_order_of_the_keys_and_mark_nothing_where_the_paper_has_no_number():
+    m = claims.paper_marks(claims.PAPER_REL_A, [1e4, 3.0, 10.0])
+    assert m.shape == (3, 2)
+    assert tuple(m[0]) == claims.PAPER_REL_A[1e4] and tuple(m[2]) == claims.PAPER_REL_A[10.0]
+    assert np.isnan(m[1]).all()
+    assert claims.paper_marks({}, []).shape == (0, 2)
+
+
 def test_the_papers_numbers_reproduce_every_claim():
     v = by_key(verdicts(paper_tables()))
     assert len(v) == len(claims.CLAIMS)

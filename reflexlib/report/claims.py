@@ -28,7 +28,7 @@ import pandas as pd
 from ..study import format_A
 
 __all__ = ["Context", "Claim", "CLAIMS", "PAPER_DATASETS", "PAPER_SUBSTITUTION", "PAPER_VARIANTS", "VERDICTS",
-           "verdicts", "covering", "substitution_sizes", "mean_std", "protocol_note", "leave_one_out_verdicts",
+           "verdicts", "covering", "substitution_sizes", "paper_marks", "mean_std", "protocol_note", "leave_one_out_verdicts",
            "survival"]
 
 REPRODUCED, PARTLY, NOT_REPRODUCED = "reproduced", "partly", "not reproduced"
@@ -187,6 +187,12 @@ def protocol_note(protocol: Mapping) -> str | None:
         return None
     return "not the paper's gait protocol (" + ", ".join(f"{k} {v:g} vs {PAPER_PROTOCOL[k]:g}"
                                                         for k, v in diff.items()) + ")"
+
+
+def paper_marks(values: Mapping, keys) -> np.ndarray:
+    """The paper's (mean, std) of each key from one of the PAPER_* tables above, NaN where it has
+    none: an (n, 2) array, the columns :func:`reflexlib.viz.plots.reference_marks` draws."""
+    return np.array([values.get(k, (np.nan, np.nan)) for k in keys], float).reshape(-1, 2)
 
 
 # ---------------------------------------------------------------- helpers
