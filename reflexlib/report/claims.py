@@ -28,8 +28,8 @@ import pandas as pd
 from ..study import format_A
 
 __all__ = ["Context", "Claim", "CLAIMS", "PAPER_DATASETS", "PAPER_SUBSTITUTION", "PAPER_VARIANTS", "VERDICTS",
-           "verdicts", "covering", "substitution_sizes", "paper_marks", "mean_std", "protocol_note", "leave_one_out_verdicts",
-           "survival"]
+           "verdicts", "covering", "substitution_sizes", "paper_marks", "mean_std", "protocol_note",
+           "leave_one_out_verdicts", "survival"]
 
 REPRODUCED, PARTLY, NOT_REPRODUCED = "reproduced", "partly", "not reproduced"
 NOT_TESTABLE, NOT_APPLICABLE = "not testable", "not applicable"
