@@ -5,6 +5,7 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 from reflexlib.viz import plots  # noqa: E402
 
@@ -32,6 +33,19 @@ def test_without_crossed_no_dot_is_crossed():
     plots.bars(ax, ["a"], [2.0], [1.0], [np.array([1.0, 3.0])])
     assert len(_markers(ax, "o")) == 2 and _markers(ax, "x") == []
     plt.close(fig)
+
+
+def test_a_bars_value_stands_beyond_its_error_bar_and_every_dot():
+    """The value's label is not drawn over a dot that lies past the error bar's end, above the
+    baseline or below it."""
+    fig, ax = plt.subplots()
+    plots.bars(ax, ["up", "down", "tight"], [1.02, 0.98, 1.01], [0.005, 0.005, 0.005],
+               [np.array([1.0, 1.04]), np.array([0.99, 0.95, np.nan]), np.array([1.008, 1.012])],
+               baseline=1.0, value_fmt="{:.3f}")
+    at = {t.get_text(): t.xy[1] for t in ax.texts}
+    plt.close(fig)
+    assert at["1.020"] == 1.04 and at["0.980"] == 0.95
+    assert at["1.010"] == pytest.approx(1.015)     # the error bar's end, past both dots
 
 
 def test_reference_marks_draw_only_finite_values():

@@ -154,21 +154,23 @@ def bars(ax, labels, means, stds=None, points=None, colors=None, *, baseline: fl
     colors = colors or ["tab:blue"] * n
     b0 = 0.0 if baseline is None else baseline
     for i in range(n):
+        p = np.asarray(points[i], float) if points is not None and i < len(points) else np.zeros(0)
+        finite = np.isfinite(p)
         if np.isfinite(means[i]):
             ax.bar(x[i], means[i] - b0, width, bottom=b0, color=colors[i], edgecolor="k", lw=0.5)
             if np.isfinite(stds[i]):
                 ax.errorbar(x[i], means[i], yerr=stds[i], color="k", capsize=3, lw=0.8)
-            if value_fmt:
-                top = means[i] + (stds[i] if np.isfinite(stds[i]) else 0) * np.sign(means[i] - b0 or 1)
+            if value_fmt:     # beyond the error bar's end and every dot, on the bar's side of the baseline
+                side = 1.0 if means[i] >= b0 else -1.0
+                top = side * max(side * means[i] + (stds[i] if np.isfinite(stds[i]) else 0),
+                                 *(side * p[finite]))
                 ax.annotate(value_fmt.format(means[i]), (x[i], top),
-                            xytext=(0, 3 if means[i] >= b0 else -9), textcoords="offset points",
+                            xytext=(0, 3 if side > 0 else -9), textcoords="offset points",
                             ha="center", fontsize=6)
         else:
             ax.annotate(missing, (x[i], b0), xytext=(0, 3), textcoords="offset points",
                         ha="center", fontsize=7, color="0.4")
-        if points is not None and i < len(points):
-            p = np.asarray(points[i], float)
-            finite = np.isfinite(p)
+        if p.size:
             cross = (np.zeros(p.size, bool) if crossed is None or i >= len(crossed)
                      else np.asarray(crossed[i], bool))[finite]
             p = p[finite]
