@@ -156,6 +156,7 @@ def bars(ax, labels, means, stds=None, points=None, colors=None, *, baseline: fl
     for i in range(n):
         p = np.asarray(points[i], float) if points is not None and i < len(points) else np.zeros(0)
         finite = np.isfinite(p)
+        shown = p[finite]
         if np.isfinite(means[i]):
             ax.bar(x[i], means[i] - b0, width, bottom=b0, color=colors[i], edgecolor="k", lw=0.5)
             if np.isfinite(stds[i]):
@@ -163,24 +164,21 @@ def bars(ax, labels, means, stds=None, points=None, colors=None, *, baseline: fl
             if value_fmt:     # beyond the error bar's end and every dot, on the bar's side of the baseline
                 side = 1.0 if means[i] >= b0 else -1.0
                 top = side * max(side * means[i] + (stds[i] if np.isfinite(stds[i]) else 0),
-                                 *(side * p[finite]))
+                                 *(side * shown))
                 ax.annotate(value_fmt.format(means[i]), (x[i], top),
                             xytext=(0, 3 if side > 0 else -9), textcoords="offset points",
                             ha="center", fontsize=6)
         else:
             ax.annotate(missing, (x[i], b0), xytext=(0, 3), textcoords="offset points",
                         ha="center", fontsize=7, color="0.4")
-        if p.size:
+        if shown.size:
             cross = (np.zeros(p.size, bool) if crossed is None or i >= len(crossed)
                      else np.asarray(crossed[i], bool))[finite]
-            p = p[finite]
-            if p.size:
-                jitter = np.linspace(-0.12, 0.12, p.size) if p.size > 1 else np.zeros(1)
-                ax.plot(x[i] + jitter * width, p, "o", ms=3.5, mfc="white", mec="k", mew=0.7,
-                        zorder=5)
-                if cross.any():
-                    ax.plot(x[i] + jitter[cross] * width, p[cross], "x", ms=3.5, color="k", mew=0.8,
-                            zorder=6)
+            jitter = np.linspace(-0.12, 0.12, shown.size) if shown.size > 1 else np.zeros(1)
+            ax.plot(x[i] + jitter * width, shown, "o", ms=3.5, mfc="white", mec="k", mew=0.7, zorder=5)
+            if cross.any():
+                ax.plot(x[i] + jitter[cross] * width, shown[cross], "x", ms=3.5, color="k", mew=0.8,
+                        zorder=6)
     if baseline is not None:
         ax.axhline(baseline, color="k", lw=0.6)
         if not np.isfinite(means).any():
