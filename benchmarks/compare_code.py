@@ -91,6 +91,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--modulator", type=Path, default=MODULATOR)
     a = ap.parse_args(argv)
+    # the sides run from a temporary directory: a relative tree would put the wrong folder on PYTHONPATH
+    a.old, a.new = a.old.resolve(), a.new.resolve()
     for tree in (a.old, a.new):
         if not (tree / "reflexlib" / "__init__.py").is_file():
             ap.error(f"{tree} holds no reflexlib/")
