@@ -232,15 +232,16 @@ def _last_generation(c: dict, now: float) -> str:
 def cmd_status(args) -> int:
     """Every chain of the study under RESULTS with its state (done; running: a process holds its
     lock; starting: its run has begun and not yet taken it; stopped; not started), trials, rate, ETA
-    and the time of its last generation (from its own records, not file dates), then its walking
+    (a chain of the plan's: when it finishes as the finished chains' cores pass to the others,
+    ``finish_s`` of :func:`reflexlib.search.progress.study_status`; else at its own rate) and the
+    time of its last generation (from its own records, not file dates), then its walking
     fraction per target: first the chains its last workflow run planned as jobs (without a plan, the chain
     folders found:
     ``<results>/<condition>/chains/*`` and one run level deeper), then the study's other chains
     (finished before, or left out of the run's targets; with their record of a replacement);
     then each kind of planned product present of planned; then the study in the workflow's
-    progress line (:mod:`reflexlib.search.progress`: the chains' ETA is all remaining trials of the
-    planned jobs, of started chains and not, over the running chains' measured rates) and where
-    the logs are."""
+    progress line (:mod:`reflexlib.search.progress`: the chains' ETA is when the last planned chain
+    job, started or not, finishes on this machine's cores) and where the logs are."""
     import time as _time
     from pathlib import Path
     from .search.progress import PLAN, items_eta, progress_line, study_status
@@ -267,7 +268,9 @@ def cmd_status(args) -> int:
         if c["state"] == "not started":
             print(f"{name:40s} starting: its run checks the physics before its first generation")
             return
-        eta = f", ETA {c['eta_s'] / 3600:.1f} h" if c["state"] != "complete" else ""
+        eta_s = c.get("finish_s", math.nan)             # as the cores pass to it, else at its rate
+        eta_s = c["eta_s"] if eta_s != eta_s else eta_s
+        eta = f", ETA {eta_s / 3600:.1f} h" if c["state"] != "complete" else ""
         print(f"{name:40s} {c['label']:11s} {c['trials_done']:6d}/{c['trials']} trials, "
               f"target {c['target']:.2f} gen {c['generation']}, {c['walking_samples']} walking, "
               f"{c['trials_per_s']:.2f} trials/s{_window(c)}{eta}, {_last_generation(c, now)}")

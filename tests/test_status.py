@@ -167,14 +167,14 @@ def test_progress_line_from_the_files_alone(partly):
     popsize = chains["normal/chains/seed1_down"][1].popsize
     t = (folder / "convergence.csv").stat().st_mtime
     with held(folder):
-        running = study_status(root, plan, now=t + 10 * 3600)          # however old its files
+        running = study_status(root, plan, now=t + 10 * 3600, cores=1)  # however old its files
         line = progress_line(running)
     assert running["chains_running"] == 1 and running["remaining"] == remaining
-    assert running["eta_s"] == pytest.approx(remaining / rate)
+    assert running["eta_s"] == pytest.approx(remaining / rate)       # one core: every trial in turn
     assert running["chains"]["normal/chains/seed1_down"]["label"] == "running"
     assert line.startswith("chains 1/4 done, 1 running: ") and f"%) + {popsize} under way, " in line
     assert "(as measured before)" not in line
-    stopped = study_status(root, plan, now=t + 1)                      # however fresh
+    stopped = study_status(root, plan, now=t + 1, cores=1)             # however fresh
     assert stopped["chains_running"] == 0 and stopped["eta_s"] == pytest.approx(remaining / rate)
     old = progress_line(stopped)
     assert old.startswith("chains 1/4 done, 0 running") and "(as measured before)" in old
@@ -404,6 +404,29 @@ def test_status_shows_a_replaced_chain_the_plan_leaves_out(partly, tmp_path):
     total = sum(v["trials"] for v in e.values())
     study = [l for l in lines if l.startswith("study: ")]
     assert len(study) == 1 and f"/{total} trials" in study[0], r.stdout
+
+
+def test_the_chains_finish_as_the_cores_pass_to_them(partly):
+    """The ETA is the water-filling of the cores: the unfinished chains share them equally, none
+    taking more than one, so the last one alone leaves a core idle; a chain not started costs
+    per trial what the measured ones cost."""
+    from reflexlib.search.progress import shared_finish
+    assert shared_finish({"a": 1.0, "b": 3.0, "c": 4.0}, cores=2) == pytest.approx(
+        {"a": 1.5, "b": 3.5, "c": 4.5})                       # 2/3 core each, then 1, then c alone
+    assert shared_finish({"a": 1.0, "b": 3.0, "c": 4.0}, cores=2, per_chain=2)["c"] == pytest.approx(4.0)
+    assert shared_finish({}, cores=2) == {}
+    root, chains = partly
+    plan = json.loads((root / PLAN).read_text())
+    e = _expected(chains)
+    down = e["normal/chains/seed1_down"]
+    per_trial = down["seconds"] / down["done"]                # one core for the one measured chain
+    left = {n: (c["trials"] - c["done"]) * per_trial for n, c in e.items() if n != "normal/chains/seed1_up"}
+    st = study_status(root, plan, now=time.time(), cores=2)
+    want = shared_finish(left, cores=2)
+    assert {n: c["finish_s"] for n, c in st["chains"].items()} == pytest.approx(
+        {**want, "normal/chains/seed1_up": 0.0})
+    assert st["eta_s"] == pytest.approx(max(want.values()))
+    assert max(want.values()) < sum(left.values())            # two cores beat one
 
 
 def test_a_chains_rate_is_that_of_its_latest_hour(tmp_path):

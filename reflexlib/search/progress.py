@@ -32,7 +32,7 @@ from .status import chain_runs, chain_status
 from ..io.storage import write_atomic
 
 __all__ = ["PLAN", "write_plan", "read_plan", "study_status", "progress_line", "items_eta", "Reporter",
-           "lock_held", "last_generation_time", "chain_label"]
+           "lock_held", "last_generation_time", "chain_label", "shared_finish"]
 
 #: The plan's file, relative to the results folder.
 PLAN = "logs/study_plan.json"
@@ -244,7 +244,46 @@ def _items_done(log: Path):
     return d, n, (n - d) / rate if rate > 0 else math.nan
 
 
-def study_status(results, plan="read", *, now: float | None = None, others: bool = True) -> dict:
+def shared_finish(work: dict, cores: float, per_chain: float = 1.0) -> dict:
+    """When each chain finishes if ``work`` (chain -> core-seconds left) runs on ``cores`` cores
+    shared equally among the unfinished chains, none taking more than ``per_chain`` cores (a
+    chain job's workers; the study runs them with 1): seconds from now per chain. As chains finish,
+    the others' shares grow, until the last ones are held to ``per_chain`` each: the finish is
+    the water-filling of the cores (docs/study.md, "The chains' core time left")."""
+    left = {k: float(w) for k, w in work.items()}
+    done, t = {}, 0.0
+    while left:
+        speed = min(per_chain, cores / len(left))          # cores each unfinished chain gets
+        first = min(left.values())
+        t += first / speed
+        for k in list(left):
+            left[k] -= first
+            if left[k] <= 1e-9 * max(1.0, first):
+                done[k] = t
+                del left[k]
+    return done
+
+
+def _finish_times(chains: dict, cores: float) -> dict:
+    """Each unfinished chain's finish (s from now) under :func:`shared_finish`: a chain's
+    core-seconds per trial are its share while its rate was measured (the running chains shared
+    ``cores``, each at most one; where none runs, those with a measured rate as if together) over
+    its rate; a chain with no rate yet (not started) costs their mean per trial. Empty where no
+    chain has a rate."""
+    todo = {n: st for n, st in chains.items() if st["state"] != "complete" and st["trials"] is not None}
+    measured = {n: st for n, st in todo.items() if st.get("trials_per_s", math.nan) > 0}
+    together = [n for n in measured if todo[n]["running"]] or list(measured)
+    if not together:
+        return {}
+    share = min(1.0, cores / len(together))
+    per_trial = {n: share / st["trials_per_s"] for n, st in measured.items()}
+    mean = sum(per_trial.values()) / len(per_trial)
+    work = {n: (st["trials"] - st["trials_done"]) * per_trial.get(n, mean) for n, st in todo.items()}
+    return shared_finish(work, cores)
+
+
+def study_status(results, plan="read", *, now: float | None = None, others: bool = True,
+                 cores: float | None = None) -> dict:
     """Where the study under ``results`` stands, from its files: the chains and products of
     ``plan`` (by default the plan :func:`write_plan` left there), else (no plan, or ``None``) the
     chain folders found.
@@ -257,11 +296,12 @@ def study_status(results, plan="read", *, now: float | None = None, others: bool
     under ``results`` (with ``others`` False, none: the progress line does not show them).
     Study (of the plan's chain jobs): trials done of the planned total, the trials under way,
     walking samples over the counted trials done (the injected start mean is not counted, §1),
-    and the chains' ETA: the remaining trials of every unfinished
-    chain (started or not) over the sum of the running chains' measured rates (trials per second
-    of their own latest generations, :data:`reflexlib.search.RATE_WINDOW` s of them, measured
-    while they ran together), or, when none runs, over the
-    unfinished started chains' rates (the time left if they run again as they did). Products:
+    the sum of the running chains' measured rates (trials per second of their own latest
+    generations, :data:`reflexlib.search.RATE_WINDOW` s of them, measured while they ran
+    together), or, when none runs, of the unfinished started chains' rates (as they ran before),
+    and the chains' ETA: when the last unfinished chain (started or not) finishes as the others'
+    cores pass to it (:func:`shared_finish` over ``cores``, by default this machine's CPUs), each
+    chain's own in its ``finish_s``. Products:
     files of planned made since the plan was written (one there from before is still to be made
     again), and for a missing gait table the items its job's log counts and the seconds its job
     needs for the rest at its rate so far (summed over the jobs under way).
@@ -289,6 +329,9 @@ def study_status(results, plan="read", *, now: float | None = None, others: bool
         walking += st.get("walking_samples", 0)
         chains[name] = st
     rate = running_rate if running_rate > 0 else stopped_rate
+    finish = _finish_times(chains, cores or os.cpu_count() or 1)
+    for name, st in chains.items():
+        st["finish_s"] = finish.get(name, 0.0 if st["state"] == "complete" else math.nan)
     products = {}
     for kind, files in (plan or {}).get("products", {}).items():
         done, items, items_total, items_eta_s = 0, 0, 0, 0.0
@@ -312,7 +355,8 @@ def study_status(results, plan="read", *, now: float | None = None, others: bool
                 trials=sum(st["trials"] for st in chains.values()) if known else None,
                 walking_fraction=walking / counted if counted else math.nan,
                 remaining=remaining, trials_per_s=rate,
-                eta_s=remaining / rate if rate > 0 else (0.0 if remaining == 0 and known else math.nan),
+                eta_s=(max(finish.values()) if finish and remaining else
+                       0.0 if remaining == 0 and (known or rate > 0) else math.nan),
                 rate_of="running" if running_rate > 0 else "stopped")
 
 
