@@ -8,7 +8,9 @@ docs/study.md "A chain folder") is read twice, ``--window`` seconds apart: its C
 trials done (the last generation line of its log, ``(done/total)``). Per chain: core-seconds per
 trial in the window, trials left and core-hours left at that rate; in all: the core-hours left,
 their wall time on the machine's cores, and the share of the cores the chains had in the window
-(the rest went to other work). A trial costs more as a chain walks more of them (docs/study.md,
+(the rest went to other work), and when each chain and the last finish if the chains left share
+the cores equally, none taking more than one (:func:`reflexlib.search.progress.shared_finish`:
+the nice values all alike). A trial costs more as a chain walks more of them (docs/study.md,
 "The chains' core time left"), so the numbers hold for the window measured. Linux only; reads
 files; nothing is simulated.
 """
@@ -20,6 +22,8 @@ import os
 import re
 import time
 from pathlib import Path
+
+from reflexlib.search.progress import shared_finish
 
 TICK = os.sysconf("SC_CLK_TCK")
 DONE = re.compile(r"\((\d+)/(\d+)\)\s*$")
@@ -67,9 +71,13 @@ def core_time(a: dict, b: dict, seconds: float, cores: int) -> dict:
         rows.append(dict(chain=chain, cpu_s=round(cpu, 1), trials=trials,
                          core_s_per_trial=round(per_trial, 3), trials_left=left,
                          core_h_left=round(left * per_trial / 3600, 2)))
+    finish = shared_finish({r["chain"]: r["core_h_left"] for r in rows if r["core_h_left"] > 0}, cores)
+    for r in rows:
+        r["finish_h_shared"] = round(finish.get(r["chain"], 0.0), 2)
     total = sum(r["core_h_left"] for r in rows)
     return dict(window_s=round(seconds, 1), cores=cores, chains=rows, core_h_left=round(total, 2),
-                wall_h_left_on_cores=round(total / cores, 2), cores_used=round(used / seconds, 2))
+                wall_h_left_on_cores=round(total / cores, 2), cores_used=round(used / seconds, 2),
+                wall_h_left_shared=round(max(finish.values(), default=0.0), 2))
 
 
 def main(argv=None):
@@ -87,9 +95,10 @@ def main(argv=None):
     out["start_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t0))
     for r in out["chains"]:
         print(f"{r['chain']:32s} {r['trials']:5d} trials {r['core_s_per_trial']:6.3f} core-s/trial "
-              f"{r['trials_left']:6d} left {r['core_h_left']:5.2f} core-h")
+              f"{r['trials_left']:6d} left {r['core_h_left']:5.2f} core-h, done in {r['finish_h_shared']:.2f} h")
     print(f"in all {out['core_h_left']:.1f} core-hours left, {out['wall_h_left_on_cores']:.1f} h on "
-          f"{out['cores']} cores; the chains had {out['cores_used']:.2f} of the cores over "
+          f"{out['cores']} cores at best, {out['wall_h_left_shared']:.1f} h in equal shares; "
+          f"the chains had {out['cores_used']:.2f} of the cores over "
           f"{out['window_s']:.0f} s from {out['start_utc']}")
     if args.json:
         args.json.write_text(json.dumps(out, indent=1) + "\n")

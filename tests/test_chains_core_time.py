@@ -32,6 +32,9 @@ def test_core_time_is_cpu_per_trial_times_trials_left(bench):
     assert rows["c/chains/seed2_up"]["trials_left"] == 0 and rows["c/chains/seed2_up"]["core_h_left"] == 0
     assert out["cores_used"] == pytest.approx((360 + 240) / 600)
     assert out["wall_h_left_on_cores"] == pytest.approx(out["core_h_left"] / 2, abs=0.01)
+    # one chain left with work: it has one core of the two, so it ends after its own core-hours
+    assert rows["c/chains/seed1_up"]["finish_h_shared"] == out["wall_h_left_shared"] == \
+        rows["c/chains/seed1_up"]["core_h_left"] and rows["c/chains/seed2_up"]["finish_h_shared"] == 0
 
 
 @pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="reads /proc (Linux)")
