@@ -577,6 +577,24 @@ def test_a_clone_where_a_job_ran_still_plans_the_study_left(tmp_path):
     assert counts == {} and "Nothing to be done" in out, counts
 
 
+@pytest.mark.workflow
+def test_a_fresh_clone_of_the_finished_study_plans_nothing(tmp_path):
+    """Once the study is done and its downstream committed (every chain of the default run
+    finished, the run's snapshot made with config.yaml), a fresh clone's dry run of the README's
+    main command plans no job: no chain, modulator, gait table, figure trace, notebook or report
+    (reflexlib.study.checkout dates the run's files by its last commit)."""
+    repo = clone_of_the_study(tmp_path, "done")
+    unfinished = [p.parent for p in (repo / "results").glob("*/chains/*/settings.json")
+                  if not (p.parent / "summary.json").exists()]
+    if unfinished:
+        pytest.skip(f"the study's chains are not all done in git ({len(unfinished)} running)")
+    committed = repo / "results" / "config.json"
+    if not committed.exists() or json.loads(committed.read_text()).get("run") == ["normal"]:
+        pytest.skip("the study's downstream is not committed yet (the snapshot is profiles/normal.yaml's)")
+    counts, out = dry_run(repo)
+    assert counts == {} and "Nothing to be done" in out, (counts, out[-3000:])
+
+
 #: a study as small as the chain rule allows: one dataset, one target per chain, 2 × 8 short trials
 TINY_STUDY = """\
 run: [normal]
