@@ -502,6 +502,20 @@ def clone_of_the_study(tmp_path, name: str) -> Path:
     return repo
 
 
+def committed_run(repo: Path) -> list | None:
+    """The conditions of the default run's committed snapshot (``results/config.json``), or None."""
+    committed = repo / "results" / "config.json"
+    return json.loads(committed.read_text()).get("run") if committed.exists() else None
+
+
+def unfinished_chains(repo: Path) -> list[str]:
+    """The ``summary.json`` (relative to ``repo``) of every default-run chain that has not
+    finished: a chain folder with its settings but no summary."""
+    return sorted(os.path.relpath(p.parent / "summary.json", repo)
+                  for p in (repo / "results").glob("*/chains/*/settings.json")
+                  if not (p.parent / "summary.json").exists())
+
+
 @pytest.mark.workflow
 def test_a_fresh_clone_plans_the_work_not_done_whatever_ran_first(tmp_path):
     """The default run in git holds the normal condition's chains and its analysis (made with
@@ -515,15 +529,11 @@ def test_a_fresh_clone_plans_the_work_not_done_whatever_ran_first(tmp_path):
     same command after the normal and the published profiles ran first plans the same jobs, and
     those profiles plan nothing."""
     first = clone_of_the_study(tmp_path, "first")
-    committed = first / "results" / "config.json"
-    if not committed.exists() or json.loads(committed.read_text()).get("run") != ["normal"]:
+    if committed_run(first) != ["normal"]:
         pytest.skip("the default run in git is not the normal condition's alone (profiles/normal.yaml)")
     counts, out = dry_run(first)
     plan = planned_jobs(out)
-    unfinished = sorted(f"{p.parent}/summary.json" for p in
-                        (first / "results").glob("*/chains/*/settings.json")
-                        if not (p.parent / "summary.json").exists())
-    unfinished = [os.path.relpath(p, first) for p in unfinished]
+    unfinished = unfinished_chains(first)
     chains = sorted(o for r, o in plan if r == "chain")
     assert chains == unfinished and not any(c.startswith("results/normal/") for c in chains), chains
     normal = sorted(o for r, o in plan if o and o.startswith("results/normal/"))
@@ -555,8 +565,7 @@ def test_a_clone_where_a_job_ran_still_plans_the_study_left(tmp_path):
     unfinished chains and what follows from them, not "Nothing to be done" because the committed
     normal run's snapshot is newer than config.yaml; and the normal profile still plans nothing."""
     repo = clone_of_the_study(tmp_path, "ran")
-    committed = repo / "results" / "config.json"
-    if not committed.exists() or json.loads(committed.read_text()).get("run") != ["normal"]:
+    if committed_run(repo) != ["normal"]:
         pytest.skip("the default run in git is not the normal condition's alone (profiles/normal.yaml)")
     if not (tmp_path / "ran" / "shared" / "data" / "published").exists():
         pytest.skip("the paper's files are not here: the published profile needs them")
@@ -568,9 +577,7 @@ def test_a_clone_where_a_job_ran_still_plans_the_study_left(tmp_path):
                        timeout=900)
     assert r.returncode == 0, r.stderr[-3000:]
     counts, out = dry_run(repo)
-    unfinished = sorted(os.path.relpath(p.parent / "summary.json", repo)
-                        for p in (repo / "results").glob("*/chains/*/settings.json")
-                        if not (p.parent / "summary.json").exists())
+    unfinished = unfinished_chains(repo)
     assert sorted(o for rule, o in planned_jobs(out) if rule == "chain") == unfinished, counts
     assert counts.get("config_snapshot") == 1 and counts.get("report") == 1, counts
     counts, out = dry_run(repo, *normal)
@@ -584,12 +591,9 @@ def test_a_fresh_clone_of_the_finished_study_plans_nothing(tmp_path):
     main command plans no job: no chain, modulator, gait table, figure trace, notebook or report
     (reflexlib.study.checkout dates the run's files by its last commit)."""
     repo = clone_of_the_study(tmp_path, "done")
-    unfinished = [p.parent for p in (repo / "results").glob("*/chains/*/settings.json")
-                  if not (p.parent / "summary.json").exists()]
-    if unfinished:
+    if unfinished := unfinished_chains(repo):
         pytest.skip(f"the study's chains are not all done in git ({len(unfinished)} running)")
-    committed = repo / "results" / "config.json"
-    if not committed.exists() or json.loads(committed.read_text()).get("run") == ["normal"]:
+    if committed_run(repo) in (None, ["normal"]):
         pytest.skip("the study's downstream is not committed yet (the snapshot is profiles/normal.yaml's)")
     counts, out = dry_run(repo)
     assert counts == {} and "Nothing to be done" in out, (counts, out[-3000:])
